@@ -1,0 +1,181 @@
+"""A CPG gait as formulas, and the controller that runs it.
+
+A ``GaitSpec`` is what every controller of symgait is, whether hand-tuned or evolved: a phase
+oscillator of fixed stride duration T and, per anatomical leg DOF, a formula of the phase ``phi``
+and (with feedback) of the per-leg sensory inputs of ``symgait.sensors.FEEDBACK_INPUTS``.
+
+Semantics, identical in the lambdified controller below and in the generated Python and C:
+
+* phases: ``phi_l = 2*pi*fmod(t / T, 1)``, ``phi_r = 2*pi*fmod(t / T + 0.5, 1)`` (legs in anti-phase);
+* ramp: ``s(t) = 0`` before ``stand_time``, then ``1/2 - 1/2*cos(pi*min(1, (t - stand_time)/(ramp_strides*T)))``,
+  so a gait starts from a still posture and its amplitudes grow smoothly over ``ramp_strides`` strides;
+* anatomical angle of DOF d on side k: ``m_dk * (posture[d] + s(t) * f_d(phi_k, inputs_k))``, where the
+  mirror factor m is -1 for lateral DOFs (hip yaw and roll, ankle roll) on the right leg and +1 otherwise,
+  and inputs_k is the side's mirrored view of the observation;
+* model angle = anatomical sign * anatomical angle (``symgait.robot.anatomical_sign``), clamped to the
+  joint limits; formulas are evaluated only once s(t) > 0; a NaN input reads as 0; a formula value
+  that is not finite (or whose evaluation overflows) counts as 0, so that joint holds its posture;
+* arms and head hold ``fixed`` model angles (default the zero pose).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+import sympy
+
+from symgait.operators import LAMBDIFY_MODULES
+from symgait.robot import (JOINT_NAMES, LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER, anatomical_sign,
+                           joint_index, leg_joint)
+from symgait.sensors import FEEDBACK_INPUTS, FEEDBACK_SOURCES, PHASE, sensor_index
+
+__all__ = ["GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor",
+           "ramp", "phases", "leg_inputs_index", "side_input_table"]
+
+LATERAL_DOFS = frozenset({"hip_yaw", "hip_roll", "ankle_roll"})
+INPUT_SYMBOLS: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n, real=True)
+                                                 for n in (PHASE, *FEEDBACK_INPUTS))
+
+
+def mirror_factor(dof: str, side: str) -> float:
+    return -1.0 if (side == "r" and dof in LATERAL_DOFS) else 1.0
+
+
+def ramp(t: float, stand_time: float, ramp_time: float) -> float:
+    if t < stand_time:
+        return 0.0
+    return 0.5 - 0.5 * math.cos(math.pi * min(1.0, (t - stand_time) / ramp_time))
+
+
+def phases(t: float, stride_duration: float) -> tuple[float, float]:
+    u = t / stride_duration
+    return 2.0 * math.pi * math.fmod(u, 1.0), 2.0 * math.pi * math.fmod(u + 0.5, 1.0)
+
+
+def side_input_table(side: str) -> list[tuple[str, int, float]]:
+    """(input name, sensor index, sign) of each feedback input as the given leg reads it."""
+    rows = []
+    for name in FEEDBACK_INPUTS:
+        left, right, sign = FEEDBACK_SOURCES[name]
+        rows.append((name, sensor_index(left if side == "l" else right), 1.0 if side == "l" else sign))
+    return rows
+
+
+def leg_inputs_index() -> dict[str, list[tuple[str, int, float]]]:
+    return {side: side_input_table(side) for side in SIDES}
+
+
+def _default_fixed() -> Mapping[str, float]:
+    return MappingProxyType({})
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    """A CPG gait: stride duration, posture offsets and one formula per anatomical leg DOF.
+
+    formulas: leg DOF -> SymPy expression in ``INPUT_SYMBOLS`` (left-leg view); missing DOFs are 0.
+    posture: leg DOF -> anatomical offset (rad), the crouched stance the formulas move about.
+    fixed: model joint name -> target for joints outside the legs (arms, head); others hold 0.
+    """
+
+    formulas: Mapping[str, sympy.Expr]
+    stride_duration: float = 1.5
+    posture: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    stand_time: float = 0.5
+    ramp_strides: float = 2.0
+    fixed: Mapping[str, float] = field(default_factory=_default_fixed)
+    name: str = "gait"
+
+    def __post_init__(self):
+        if not (self.stride_duration > 0 and math.isfinite(self.stride_duration)):
+            raise ValueError(f"stride_duration must be a positive number of seconds, got {self.stride_duration!r}")
+        if self.stand_time < 0 or self.ramp_strides <= 0:
+            raise ValueError("stand_time must be >= 0 and ramp_strides > 0")
+        allowed = set(INPUT_SYMBOLS)
+        for dof, expr in self.formulas.items():
+            if dof not in LEG_DOFS:
+                raise ValueError(f"unknown leg DOF {dof!r} in formulas; choose from {', '.join(LEG_DOFS)}")
+            extra = {s for s in sympy.sympify(expr).free_symbols} - allowed
+            if extra:
+                raise ValueError(f"formula for {dof} uses unknown inputs {sorted(map(str, extra))}; "
+                                 f"inputs are {', '.join(map(str, INPUT_SYMBOLS))}")
+        for dof in self.posture:
+            if dof not in LEG_DOFS:
+                raise ValueError(f"unknown leg DOF {dof!r} in posture")
+        for name in self.fixed:
+            joint_index(name)
+
+    def formula(self, dof: str) -> sympy.Expr:
+        return sympy.sympify(self.formulas.get(dof, sympy.Integer(0)))
+
+    @property
+    def ramp_time(self) -> float:
+        return self.ramp_strides * self.stride_duration
+
+    @property
+    def uses_feedback(self) -> bool:
+        feedback = set(INPUT_SYMBOLS[1:])
+        return any(self.formula(d).free_symbols & feedback for d in LEG_DOFS)
+
+    def leg_slots(self) -> list[tuple[str, str, int, float]]:
+        """(dof, side, target index, model sign * mirror factor) for the 12 leg joints."""
+        return [(dof, side, joint_index(leg_joint(dof, side)),
+                 anatomical_sign(dof, side) * mirror_factor(dof, side))
+                for side in SIDES for dof in LEG_DOFS]
+
+    def base_targets(self) -> np.ndarray:
+        """Targets with the formulas at zero: fixed joints and the posture, clamped."""
+        q = np.zeros(N_JOINTS)
+        for name, value in self.fixed.items():
+            q[joint_index(name)] = value
+        for dof, side, idx, gain in self.leg_slots():
+            q[idx] = gain * self.posture.get(dof, 0.0)
+        return np.clip(q, LOWER, UPPER)
+
+
+class FormulaController:
+    """Runs a GaitSpec by lambdifying its formulas with the operator table's scalar functions."""
+
+    def __init__(self, spec: GaitSpec):
+        self.spec = spec
+        self._base = spec.base_targets()
+        self._slots = spec.leg_slots()
+        self._posture = {dof: spec.posture.get(dof, 0.0) for dof in LEG_DOFS}
+        self._funcs = {}
+        for dof in LEG_DOFS:
+            expr = spec.formula(dof)
+            if expr != 0:
+                self._funcs[dof] = sympy.lambdify(INPUT_SYMBOLS, expr, modules=LAMBDIFY_MODULES)
+        self._inputs = leg_inputs_index()
+
+    def reset(self) -> None:
+        """Stateless: the phase is a function of time."""
+
+    def step(self, t: float, observation) -> np.ndarray:
+        spec = self.spec
+        s = ramp(t, spec.stand_time, spec.ramp_time)
+        phi = dict(zip(SIDES, phases(t, spec.stride_duration)))
+        q = self._base.copy()
+        args = {}
+        for side in SIDES:
+            values = [phi[side]]
+            for _, idx, sign in self._inputs[side]:
+                v = float(observation[idx])
+                values.append(sign * v if v == v else 0.0)
+            args[side] = values
+        for dof, side, idx, gain in self._slots:
+            f = self._funcs.get(dof)
+            value = self._posture[dof]
+            if f is not None and s > 0.0:
+                try:
+                    y = float(f(*args[side]))
+                except (OverflowError, ZeroDivisionError, ValueError):
+                    y = 0.0
+                if math.isfinite(y):
+                    value = value + s * y
+            q[idx] = min(max(gain * value, LOWER[idx]), UPPER[idx])
+        return q

@@ -1,0 +1,143 @@
+"""SymPy expressions and gaits as JSON prefix trees, parsed against the operator table.
+
+A tree is a number (JSON float or int), a symbol name (JSON string), or a list
+``[operator name, arg, ...]`` with operator names from ``symgait.operators``. Parsing never calls
+``eval``, ``sympify`` or ``pickle``: every node is checked against the table (name, arity, argument
+types) and against the allowed symbol names, so a hostile or corrupt file gets a ``FormatError``
+that says what is wrong and where.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable
+
+import sympy
+
+from symgait.operators import OPERATOR_BY_NAME, operator_of
+
+__all__ = ["FormatError", "expr_to_tree", "tree_to_expr", "gait_to_dict", "gait_from_dict",
+           "MAX_TREE_NODES"]
+
+MAX_TREE_NODES = 10_000  # a bound against files crafted to exhaust memory or recursion
+MAX_DEPTH = 200
+
+
+class FormatError(ValueError):
+    """A run, genome or gait file that does not match the expected format."""
+
+
+def expr_to_tree(expr: sympy.Basic):
+    """The prefix tree of a SymPy expression built from the operator table."""
+    if expr.is_Symbol:
+        return expr.name
+    if expr.is_Integer:
+        return int(expr)
+    if expr.is_Number:
+        if not expr.is_real:
+            raise ValueError(f"non-real number {expr} cannot be serialized")
+        value = float(expr)
+        if not math.isfinite(value):
+            raise ValueError(f"non-finite number {expr} cannot be serialized")
+        return value
+    op = operator_of(expr)
+    return [op.name, *(expr_to_tree(a) for a in expr.args)]
+
+
+def tree_to_expr(tree, symbols: Iterable[str], *, where: str = "expression") -> sympy.Expr:
+    """Parse a prefix tree; only the given symbol names may appear as leaves."""
+    allowed = {name: sympy.Symbol(name, real=True) for name in symbols}
+    count = [0]
+
+    def parse(node, path: str, depth: int):
+        count[0] += 1
+        if count[0] > MAX_TREE_NODES:
+            raise FormatError(f"{where}: more than {MAX_TREE_NODES} nodes")
+        if depth > MAX_DEPTH:
+            raise FormatError(f"{where}: deeper than {MAX_DEPTH} levels at {path}")
+        if isinstance(node, bool):
+            raise FormatError(f"{where}: boolean {node} at {path} is not a number")
+        if isinstance(node, int):
+            return sympy.Integer(node)
+        if isinstance(node, float):
+            if not math.isfinite(node):
+                raise FormatError(f"{where}: non-finite number at {path}")
+            return sympy.Float(node)
+        if isinstance(node, str):
+            if node not in allowed:
+                raise FormatError(f"{where}: unknown symbol {node!r} at {path}; "
+                                  f"allowed: {', '.join(sorted(allowed)) or 'none'}")
+            return allowed[node]
+        if isinstance(node, list) and node and isinstance(node[0], str):
+            name, args = node[0], node[1:]
+            op = OPERATOR_BY_NAME.get(name)
+            if op is None:
+                raise FormatError(f"{where}: unknown operator {name!r} at {path}; "
+                                  f"known: {', '.join(OPERATOR_BY_NAME)}")
+            if op.arity is None:
+                if len(args) < 2:
+                    raise FormatError(f"{where}: {name} at {path} needs at least 2 arguments")
+            elif len(args) != op.arity:
+                raise FormatError(f"{where}: {name} at {path} takes {op.arity} arguments, got {len(args)}")
+            parsed = [parse(a, f"{path}/{name}[{i}]", depth + 1) for i, a in enumerate(args)]
+            if name == "pow" and not (parsed[1].is_Integer and abs(int(parsed[1])) <= 16):
+                raise FormatError(f"{where}: pow at {path} needs an integer exponent within +/-16")
+            return op.build(*parsed)
+        raise FormatError(f"{where}: malformed node at {path}: expected a number, a symbol name "
+                          f"or [operator, args...], got {type(node).__name__}")
+
+    return parse(tree, "root", 0)
+
+
+def gait_to_dict(spec) -> dict:
+    """A GaitSpec as plain JSON data."""
+    return {
+        "format": "symgait-gait/1",
+        "name": spec.name,
+        "stride_duration": spec.stride_duration,
+        "stand_time": spec.stand_time,
+        "ramp_strides": spec.ramp_strides,
+        "posture": dict(spec.posture),
+        "fixed": dict(spec.fixed),
+        "formulas": {dof: expr_to_tree(spec.formula(dof)) for dof in spec.formulas},
+    }
+
+
+def _number(data: dict, key: str, default=None) -> float:
+    value = data.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise FormatError(f"gait: {key!r} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def gait_from_dict(data) -> "GaitSpec":  # noqa: F821 - imported lazily to keep this module light
+    from symgait.gait import INPUT_SYMBOLS, GaitSpec
+
+    if not isinstance(data, dict) or data.get("format") != "symgait-gait/1":
+        raise FormatError("gait: not a symgait gait (expected an object with format 'symgait-gait/1')")
+    names = [s.name for s in INPUT_SYMBOLS]
+    formulas = data.get("formulas")
+    if not isinstance(formulas, dict):
+        raise FormatError("gait: 'formulas' must be an object of leg DOF -> tree")
+    posture = data.get("posture", {})
+    fixed = data.get("fixed", {})
+    for key, mapping in (("posture", posture), ("fixed", fixed)):
+        if not isinstance(mapping, dict):
+            raise FormatError(f"gait: {key!r} must be an object of name -> number")
+        for k in mapping:
+            _number(mapping, k)
+    try:
+        return GaitSpec(
+            formulas={dof: tree_to_expr(tree, names, where=f"gait formula {dof}")
+                      for dof, tree in formulas.items()},
+            stride_duration=_number(data, "stride_duration"),
+            stand_time=_number(data, "stand_time", 0.5),
+            ramp_strides=_number(data, "ramp_strides", 2.0),
+            posture={k: float(v) for k, v in posture.items()},
+            fixed={k: float(v) for k, v in fixed.items()},
+            name=str(data.get("name", "gait")),
+        )
+    except FormatError:
+        raise
+    except ValueError as exc:
+        raise FormatError(f"gait: {exc}") from None
