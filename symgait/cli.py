@@ -1,0 +1,177 @@
+"""The ``symgait`` command line: a thin layer of click over the library.
+
+Every command parses and checks its arguments, calls one library function and prints. Errors in
+the user's input end with one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import click
+
+EXIT_USAGE = 2
+
+
+class CLIError(click.ClickException):
+    exit_code = EXIT_USAGE
+
+
+def _echo_json(obj) -> None:
+    click.echo(json.dumps(obj, default=_json_default))
+
+
+def _json_default(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if hasattr(value, "item"):
+        return value.item()
+    return str(value)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="symgait")
+def cli():
+    """Evolve readable CPG walking controllers for the DARwIn-OP by genetic programming."""
+
+
+# ----------------------------------------------------------------------------- simulate
+@cli.command()
+@click.option("--controller", "controller_name", default="baseline", show_default=True,
+              help="'baseline' (the hand-tuned CPG), an exported controller (.py or .c), a gait.json, "
+                   "'best' or a run directory.")
+@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
+@click.option("--course", default=None, help="A named course instead of a slope.")
+@click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Directory for the time series CSV (and plot).")
+@click.option("--plot", is_flag=True, help="Also write a PNG of the functional analysis.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_json):
+    """Run one controller in the DART simulation and print its gait metrics."""
+    from symgait.resolve import ResolveError, resolve_controller
+    from symgait.report import metrics_dict, metrics_table
+
+    world = _world_config(slope=slope, course=course)
+    if not (duration > 0 and math.isfinite(duration)):
+        raise CLIError(f"--duration must be a positive number of seconds, got {duration}")
+    try:
+        controller, label = resolve_controller(controller_name, rank=rank)
+    except ResolveError as exc:
+        raise CLIError(str(exc)) from None
+    from symgait.sim import run_episode
+
+    result = run_episode(controller, world, duration)
+    written = []
+    if out_dir is not None or plot:
+        out_dir = out_dir or Path(".")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        csv = out_dir / "timeseries.csv"
+        result.timeseries.to_csv(csv, index=False)
+        written.append(csv)
+        if plot:
+            from symgait.plots import plot_functional
+
+            png = out_dir / "functional.png"
+            plot_functional({label: result}, png)
+            written.append(png)
+    if as_json:
+        _echo_json(metrics_dict(result))
+    else:
+        click.echo(metrics_table(result, title=f"{label} on {_world_label(world)}"))
+        for path in written:
+            click.echo(f"wrote {path}")
+
+
+def _world_config(*, slope: float, course: str | None):
+    if not math.isfinite(slope) or abs(slope) > 30:
+        raise CLIError(f"--slope must be within +/-30 degrees, got {slope}")
+    from symgait.sim import COURSES, WorldConfig
+
+    if course is not None and course not in COURSES:
+        raise CLIError(f"unknown course {course!r}; choose from {', '.join(sorted(COURSES))}")
+    if course is not None and slope != 0.0:
+        raise CLIError("give either --slope or --course, not both")
+    try:
+        return WorldConfig(slope_deg=slope, course=course)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def _world_label(world) -> str:
+    if world.course:
+        return f"course {world.course}"
+    return "flat ground" if world.slope_deg == 0 else f"a {world.slope_deg:+g} degree slope"
+
+
+# ----------------------------------------------------------------------------- bench
+@cli.group()
+def bench():
+    """Speed benchmarks; each prints ratios measured in one run."""
+
+
+def _print_bench(result: dict, as_json: bool) -> None:
+    if as_json:
+        _echo_json(result)
+        return
+    width = max(len(k) for k in result)
+    for key, value in result.items():
+        text = f"{value:.4g}" if isinstance(value, float) else str(value)
+        click.echo(f"{key:<{width}}  {text}")
+
+
+@bench.command("sim")
+@click.option("--steps", type=click.IntRange(min=100), default=4000, show_default=True,
+              help="Physics steps per measurement.")
+@click.option("--json", "as_json", is_flag=True)
+def bench_sim_cmd(steps, as_json):
+    """Bare world.step() cost against a full episode step with the baseline CPG and sensors."""
+    from symgait.sim.bench import bench_sim
+
+    _print_bench(bench_sim(steps=steps), as_json)
+
+
+@bench.command("gp")
+@click.option("--population", type=click.IntRange(min=2), default=200, show_default=True)
+@click.option("--generations", type=click.IntRange(min=1), default=5, show_default=True)
+@click.option("--json", "as_json", is_flag=True)
+def bench_gp_cmd(population, generations, as_json):
+    """The GP engine's own time per generation and its share of a 1 s-per-evaluation generation."""
+    from symgait.gp.bench import bench_gp
+
+    _print_bench(bench_gp(population=population, generations=generations), as_json)
+
+
+@bench.command("controller")
+@click.option("--json", "as_json", is_flag=True)
+def bench_controller_cmd(as_json):
+    """Cost of one control tick: lambdify, generated Python, generated C (C loop and ctypes)."""
+    from symgait.export.bench import bench_controller
+
+    _print_bench(bench_controller(), as_json)
+
+
+def main(argv=None) -> int:
+    """Entry point: click in non-standalone mode so that usage errors stay one line."""
+    try:
+        cli.main(args=argv, prog_name="symgait", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("symgait: aborted", err=True)
+        return 130
+    except click.UsageError as exc:
+        click.echo(f"symgait: error: {exc.format_message()}", err=True)
+        return EXIT_USAGE
+    except click.ClickException as exc:
+        click.echo(f"symgait: error: {exc.format_message()}", err=True)
+        return exc.exit_code
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

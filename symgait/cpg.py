@@ -1,0 +1,85 @@
+"""The hand-tuned CPG: the baseline every evolved gait is compared with.
+
+One phase oscillator per leg (the right leg half a stride behind the left, ``symgait.gait.phases``)
+drives the leg DOFs through sums of motion primitives, written as a ``GaitSpec`` so that it runs,
+exports and serializes exactly like an evolved gait:
+
+* posture: a crouch of depth a (hip pitch -a - lean, knee 2a, ankle pitch -a) that keeps the soles
+  flat and lowers the hip, plus a small forward lean of the torso;
+* balance (rhythmic): hip roll ``A_b sin(phi)`` and ankle roll ``-A_b sin(phi)`` shift the body over the
+  stance foot once per stride (the mirror rule of gait.py makes both legs sway the same way);
+* flexion (discrete): ``f = A_f bell(phi - mu)`` on the knee, with half of it taken off hip and ankle
+  pitch, lifts the swing foot while keeping the sole parallel to the ground;
+* compass (rhythmic): ``c = A_c sin(phi + psi)`` on hip pitch and minus it on ankle pitch swings the leg
+  forward in swing and pushes it back in stance.
+
+The parameters, their search and their justification are in ``BASELINE`` below.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+import sympy
+
+from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
+from symgait.operators import bell
+
+__all__ = ["CPGParams", "BASELINE", "baseline_spec", "baseline_controller"]
+
+_PHI = INPUT_SYMBOLS[0]
+
+
+@dataclass(frozen=True)
+class CPGParams:
+    """Parameters of the hand-tuned CPG (angles in rad, times in s)."""
+
+    stride_duration: float
+    crouch: float
+    lean: float
+    balance: float
+    flexion: float
+    flexion_phase: float
+    compass: float
+    compass_phase: float
+
+    def replace(self, **changes) -> "CPGParams":
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+# Starting point: the CPG of the box-model feasibility study (T 1.543 s, a 0.392, A_b 0.163, A_f 0.118,
+# mu 1.747, A_c 0.112, psi 1.340, lean 0.043), re-tuned on this model (bell width fixed at BELL_K = 4).
+BASELINE = CPGParams(
+    stride_duration=1.543,
+    crouch=0.392,
+    lean=0.043,
+    balance=0.163,
+    flexion=0.118,
+    flexion_phase=1.747,
+    compass=0.112,
+    compass_phase=1.340,
+)
+
+
+def baseline_spec(params: CPGParams = BASELINE, *, name: str = "baseline") -> GaitSpec:
+    """The hand-tuned CPG as a GaitSpec."""
+    p = params
+    sway = p.balance * sympy.sin(_PHI)
+    flex = p.flexion * bell(_PHI - p.flexion_phase)
+    swing = p.compass * sympy.sin(_PHI + p.compass_phase)
+    formulas = {
+        "hip_roll": sway,
+        "ankle_roll": -sway,
+        "hip_pitch": -flex / 2 + swing,
+        "knee": flex,
+        "ankle_pitch": -flex / 2 - swing,
+    }
+    posture = {"hip_pitch": -p.crouch - p.lean, "knee": 2 * p.crouch, "ankle_pitch": -p.crouch}
+    return GaitSpec(formulas=formulas, stride_duration=p.stride_duration, posture=posture, name=name)
+
+
+def baseline_controller(params: CPGParams = BASELINE) -> FormulaController:
+    return FormulaController(baseline_spec(params))

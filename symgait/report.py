@@ -1,0 +1,55 @@
+"""Gait metrics of an episode as a JSON-ready dict and as a printable table."""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["METRIC_KEYS", "metrics_dict", "metrics_table"]
+
+# (key, label, unit, format) of every metric reported for an episode.
+METRIC_KEYS: tuple[tuple[str, str, str, str], ...] = (
+    ("distance", "forward distance", "m", ".3f"),
+    ("velocity", "mean forward velocity", "m/s", ".4f"),
+    ("lateral_drift", "lateral drift", "m", ".3f"),
+    ("heading_change", "heading change", "rad", ".3f"),
+    ("fell", "fell", "", ""),
+    ("fall_time", "fall time", "s", ".2f"),
+    ("invalid", "invalid", "", ""),
+    ("stride_duration", "stride duration", "s", ".3f"),
+    ("stride_length", "stride length", "m", ".4f"),
+    ("duty_factor", "duty factor", "", ".3f"),
+    ("energy", "mechanical energy", "J", ".2f"),
+    ("cost_of_transport", "cost of transport", "", ".3f"),
+    ("duration", "simulated time", "s", ".2f"),
+)
+
+
+def _plain(value):
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return value if math.isfinite(value) else None
+
+
+def metrics_dict(result) -> dict:
+    """The episode's metrics as plain JSON values (non-finite numbers become null)."""
+    return {key: _plain(getattr(result, key, None)) for key, *_ in METRIC_KEYS}
+
+
+def metrics_table(result, *, title: str = "") -> str:
+    lines = [title] if title else []
+    data = metrics_dict(result)
+    width = max(len(label) for _, label, _, _ in METRIC_KEYS)
+    for key, label, unit, fmt in METRIC_KEYS:
+        value = data[key]
+        if value is None:
+            text = "-"
+        elif isinstance(value, (bool, str)) or not fmt:
+            text = str(value)
+        else:
+            text = format(value, fmt)
+        lines.append(f"  {label:<{width}}  {text} {unit}".rstrip())
+    return "\n".join(lines)

@@ -1,0 +1,76 @@
+"""Turn what a user names on the command line into a controller or a gait.
+
+Names: ``baseline`` (the hand-tuned CPG), a ``gait.json`` or genome file, an exported controller
+(``.py`` or ``.c``), ``best`` (the top of the latest run's hall of fame) or a run directory.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+__all__ = ["ResolveError", "resolve_gait", "resolve_controller"]
+
+
+class ResolveError(ValueError):
+    """The named controller, run or file cannot be used; the message says why."""
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ResolveError(f"cannot read {path}: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ResolveError(f"{path} is not valid JSON: {exc}") from None
+
+
+def resolve_gait(name: str, *, rank: int = 1):
+    """The GaitSpec behind a name (baseline, gait/genome JSON, best, run directory) and a label."""
+    from symgait.serialize import FormatError, gait_from_dict
+
+    if name == "baseline":
+        from symgait.cpg import baseline_spec
+
+        return baseline_spec(), "baseline CPG"
+    if name == "best" or Path(name).is_dir():
+        from symgait.runs import RunError, gait_from_run
+
+        try:
+            return gait_from_run(None if name == "best" else Path(name), rank=rank)
+        except RunError as exc:
+            raise ResolveError(str(exc)) from None
+    path = Path(name)
+    if path.suffix == ".json" and path.is_file():
+        data = _read_json(path)
+        try:
+            if isinstance(data, dict) and data.get("format") == "symgait-gait/1":
+                return gait_from_dict(data), path.stem
+            from symgait.runs import gait_from_genome_file
+
+            return gait_from_genome_file(path, data), path.stem
+        except FormatError as exc:
+            raise ResolveError(f"{path}: {exc}") from None
+    if not path.exists():
+        raise ResolveError(f"unknown controller {name!r}: not 'baseline', 'best', a run directory "
+                           "or an existing file")
+    raise ResolveError(f"{name!r} is not a gait: give a .json gait or genome, or use it as an "
+                       "exported controller (.py or .c)")
+
+
+def resolve_controller(name: str, *, rank: int = 1):
+    """A controller object (reset/step) and a label for a name; exported .py/.c files load as code."""
+    path = Path(name)
+    if path.suffix in (".py", ".c"):
+        if not path.is_file():
+            raise ResolveError(f"controller file {path} does not exist")
+        from symgait.export import ExportError, load_controller
+
+        try:
+            return load_controller(path), path.name
+        except ExportError as exc:
+            raise ResolveError(str(exc)) from None
+    from symgait.gait import FormulaController
+
+    spec, label = resolve_gait(name, rank=rank)
+    return FormulaController(spec), label
