@@ -1,0 +1,19 @@
+"""The DART simulation of the DARwIn-OP: model, world, servos, sensors and episodes.
+
+Nothing here imports the GP: a controller is any object with ``reset()`` and
+``step(t, observation) -> 20 joint targets``.
+"""
+
+from ._episode import MAX_DURATION, EpisodeResult, Simulation, run_episode
+from ._metrics import LIFT_OFF, TOUCH_DOWN
+from ._model import RobotModel, load_robot, urdf_path
+from ._placement import place_robot
+from ._sensors import Sensors, neutral_observation
+from ._servo import Servos
+from ._world import COURSES, ConfigError, Course, Terrain, WorldConfig, build_world, terrain_of
+
+__all__ = [
+    "WorldConfig", "Course", "COURSES", "ConfigError", "Terrain", "terrain_of", "build_world",
+    "RobotModel", "load_robot", "urdf_path", "place_robot", "Servos", "Sensors", "neutral_observation",
+    "EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "LIFT_OFF", "TOUCH_DOWN",
+]

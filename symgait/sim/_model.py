@@ -1,0 +1,120 @@
+"""The DARwIn-OP as a dartpy Skeleton: the committed URDF with a floating root and MX-28 servos.
+
+DART orders the degrees of freedom by its own tree walk (root first, then depth first), not by
+ROBOTIS ID. ``RobotModel`` holds that mapping once, as index arrays, so every 20-vector in
+``JOINT_NAMES`` order goes in and out of the skeleton with one numpy fancy-index.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import dartpy as dart
+import numpy as np
+
+from symgait.paths import models_dir
+from symgait.robot import EFFORT, JOINT_NAMES, N_JOINTS, load_params
+
+__all__ = ["RobotModel", "load_robot", "urdf_path", "ROOT_DOFS", "TORSO", "FEET", "Sole"]
+
+ROOT_DOFS = 6  # free joint: rotation (exp map, 3) then translation (3)
+TORSO = "MP_BODY"
+FEET = {"l": "MP_ANKLE2_L", "r": "MP_ANKLE2_R"}
+# Accelerometer position in the torso frame (Webots Darwin-op.proto, facts file section 6).
+ACCELEROMETER_OFFSET = np.array([-0.01, 0.0, -0.0684])
+
+
+def urdf_path():
+    return models_dir() / "darwin_op.urdf"
+
+
+@lru_cache(maxsize=1)
+def _urdf_text() -> str:
+    # Read once per process: a fresh skeleton per episode then costs only the parse (~2 ms).
+    return urdf_path().read_text(encoding="utf-8")
+
+
+@dataclass(frozen=True)
+class Sole:
+    """A foot's sole rectangle in its link frame: the bottom face of the foot collision box."""
+
+    center: np.ndarray      # (x, y) of the rectangle centre
+    half: np.ndarray        # (half length, half width)
+    z: float                # bottom face height in the link frame
+    corners: np.ndarray     # 4 x 3, order fl, fr, rl, rr (front/rear = +x/-x, left/right = +y/-y)
+
+
+def _sole(link_name: str) -> Sole:
+    link = next(l for l in load_params()["links"] if l["name"] == link_name)
+    # The sole is the foot box reaching lowest (the foot link has one box; be explicit anyway).
+    box = min(link["collision"], key=lambda b: b["center"][2] - b["size"][2] / 2)
+    if any(abs(a) > 1e-9 for a in box["rpy"]):
+        raise ValueError(f"foot box of {link_name} is rotated; the sole model expects an axis-aligned box")
+    cx, cy, cz = box["center"]
+    hx, hy, hz = (s / 2 for s in box["size"])
+    z = cz - hz
+    corners = np.array([[cx + hx, cy + hy, z], [cx + hx, cy - hy, z],
+                        [cx - hx, cy + hy, z], [cx - hx, cy - hy, z]])
+    return Sole(np.array([cx, cy]), np.array([hx, hy]), z, corners)
+
+
+@dataclass
+class RobotModel:
+    """A loaded skeleton and its index maps.
+
+    ``dof_of_joint[i]`` is the skeleton DOF index of ``JOINT_NAMES[i]``; ``targets26[dof_of_joint] = q20``
+    writes a 20-vector into skeleton order, ``positions[dof_of_joint]`` reads one back.
+    """
+
+    skeleton: dart.dynamics.Skeleton
+    dof_of_joint: np.ndarray
+    torso: dart.dynamics.BodyNode
+    feet: dict
+    soles: dict
+    mass: float
+    lower26: np.ndarray
+    upper26: np.ndarray
+
+    @property
+    def n_dofs(self) -> int:
+        return self.skeleton.getNumDofs()
+
+    def joint_positions(self) -> np.ndarray:
+        return self.skeleton.getPositions()[self.dof_of_joint]
+
+
+def load_robot(*, friction: float = 1.0, name: str = "darwin_op") -> RobotModel:
+    """A fresh skeleton: floating root, 20 SERVO joints capped at +/-EFFORT, given sole friction."""
+    loader = dart.utils.DartLoader()
+    options = loader.getOptions()
+    options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FLOATING
+    loader.setOptions(options)
+    skeleton = loader.parseSkeletonString(_urdf_text(), dart.common.Uri(""))
+    if skeleton is None:
+        raise RuntimeError(f"DART could not parse {urdf_path()}; rebuild it with 'python models/build_urdf.py'")
+    skeleton.setName(name)
+    dof_names = [skeleton.getDof(i).getName() for i in range(skeleton.getNumDofs())]
+    if len(dof_names) != ROOT_DOFS + N_JOINTS:
+        raise RuntimeError(f"expected {ROOT_DOFS + N_JOINTS} DOFs, the URDF gives {len(dof_names)}")
+    dof_of_joint = np.array([dof_names.index(n) for n in JOINT_NAMES], dtype=np.intp)
+    for name_ in JOINT_NAMES:
+        joint = skeleton.getJoint(name_)
+        joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)
+        joint.setForceLowerLimit(0, -EFFORT)
+        joint.setForceUpperLimit(0, EFFORT)
+    for b in range(skeleton.getNumBodyNodes()):
+        body = skeleton.getBodyNode(b)
+        for s in range(body.getNumShapeNodes()):
+            node = body.getShapeNode(s)
+            aspect = node.getDynamicsAspect() or node.createDynamicsAspect()
+            aspect.setFrictionCoeff(friction)
+    lower26 = np.full(ROOT_DOFS + N_JOINTS, -np.inf)
+    upper26 = np.full(ROOT_DOFS + N_JOINTS, np.inf)
+    lower26[dof_of_joint] = skeleton.getPositionLowerLimits()[dof_of_joint]
+    upper26[dof_of_joint] = skeleton.getPositionUpperLimits()[dof_of_joint]
+    return RobotModel(
+        skeleton=skeleton, dof_of_joint=dof_of_joint, torso=skeleton.getBodyNode(TORSO),
+        feet={s: skeleton.getBodyNode(n) for s, n in FEET.items()},
+        soles={s: _sole(n) for s, n in FEET.items()}, mass=float(skeleton.getMass()),
+        lower26=lower26, upper26=upper26)

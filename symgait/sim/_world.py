@@ -1,0 +1,198 @@
+"""World configuration, terrain and the DART world built from them.
+
+The ground is a piecewise-linear surface z = h(x) (constant across y), built as static boxes, one per
+segment, whose top faces meet exactly at the breakpoints, so the surface is continuous. A uniform
+slope is one segment; a course is several. The surface passes through z = 0 at x = 0, where the
+robot starts; +x is forward (and uphill for a positive slope).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import dartpy as dart
+import numpy as np
+
+from symgait.robot import VELOCITY
+
+__all__ = ["WorldConfig", "Course", "COURSES", "Terrain", "terrain_of", "build_world", "ConfigError",
+           "GROUND_NAME", "MAX_SLOPE_DEG"]
+
+GROUND_NAME = "ground"
+MAX_SLOPE_DEG = 30.0
+_GROUND_WIDTH = 6.0        # m across y
+_GROUND_THICKNESS = 0.2    # m
+_RUNOUT = 20.0             # m of ground behind the start and beyond the last segment
+
+
+class ConfigError(ValueError):
+    """A world or episode parameter is out of range; the message says the accepted values."""
+
+
+@dataclass(frozen=True)
+class Course:
+    """Segments of ground after the start, as (length m, slope deg) pairs; flat ground before x = 0.
+
+    ``start_flat`` metres of flat ground lie between the start (x = 0) and the first segment; the
+    last segment's slope continues as run-out.
+    """
+
+    segments: tuple[tuple[float, float], ...]
+    start_flat: float = 0.5
+    description: str = ""
+
+    def __post_init__(self):
+        if self.start_flat < 0.2:
+            raise ConfigError("Course.start_flat must be >= 0.2 m so both feet start on flat ground")
+        for length, slope in self.segments:
+            if not (length > 0 and abs(slope) <= MAX_SLOPE_DEG):
+                raise ConfigError(f"course segment ({length}, {slope}) needs length > 0 and "
+                                  f"|slope| <= {MAX_SLOPE_DEG} deg")
+
+
+COURSES: MappingProxyType = MappingProxyType({
+    # Short segments: the baseline gait covers about 1.3 m in 30 s.
+    "updown": Course(((0.3, 5.0), (0.3, 0.0), (0.3, -5.0), (1.0, 0.0)), start_flat=0.3,
+                     description="0.3 m flat, 0.3 m up at 5 deg, 0.3 m flat, 0.3 m down at 5 deg, flat"),
+    "flat": Course(((1.0, 0.0),), start_flat=0.3, description="flat ground"),
+})
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Everything that defines an episode's world.
+
+    slope_deg: uniform ground slope (uphill along +x; negative is downhill); must be 0 with a course.
+    course: None or a name in ``COURSES``.
+    time_step: physics step (s); control_period: controller period (s), an integer multiple of it.
+    friction: Coulomb friction coefficient of ground and robot.
+    kp: servo position gain (1/s): velocity command = clip(kp (q_target - q), -velocity, velocity).
+    fall_tilt: torso tilt from vertical (rad) that counts as a fall; fall_height: CoM height above
+    the ground beneath (m) below which the robot has fallen.
+    """
+
+    slope_deg: float = 0.0
+    course: str | None = None
+    time_step: float = 0.001
+    control_period: float = 0.008
+    friction: float = 1.0
+    kp: float = 49.3
+    velocity_limit: float = VELOCITY
+    fall_tilt: float = 1.0
+    fall_height: float = 0.12
+
+    def __post_init__(self):
+        for name in ("slope_deg", "time_step", "control_period", "friction", "kp", "velocity_limit",
+                     "fall_tilt", "fall_height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(f"WorldConfig.{name} must be a finite number, got {value!r}")
+        if abs(self.slope_deg) > MAX_SLOPE_DEG:
+            raise ConfigError(f"slope_deg={self.slope_deg} is out of range; use -{MAX_SLOPE_DEG} <= slope_deg "
+                              f"<= {MAX_SLOPE_DEG} (positive is uphill along +x)")
+        if self.course is not None:
+            if self.course not in COURSES:
+                raise ConfigError(f"unknown course {self.course!r}; choose one of {', '.join(COURSES)} or None")
+            if self.slope_deg != 0:
+                raise ConfigError("a course sets its own slopes: use slope_deg=0 with course="
+                                  f"{self.course!r}")
+        if not 1e-4 <= self.time_step <= 0.01:
+            raise ConfigError(f"time_step={self.time_step} s is out of range; use 1e-4 .. 0.01 s (default 0.001)")
+        ratio = self.control_period / self.time_step
+        if self.control_period < self.time_step or abs(ratio - round(ratio)) > 1e-6:
+            raise ConfigError(f"control_period={self.control_period} s must be a positive integer multiple of "
+                              f"time_step={self.time_step} s (default 0.008 = 8 steps of 0.001)")
+        if self.friction <= 0 or self.kp <= 0 or self.velocity_limit <= 0:
+            raise ConfigError("friction, kp and velocity_limit must be > 0")
+        if not 0 < self.fall_tilt < math.pi or self.fall_height <= 0:
+            raise ConfigError("fall_tilt must be in (0, pi) rad and fall_height > 0 m")
+
+    @property
+    def steps_per_control(self) -> int:
+        return int(round(self.control_period / self.time_step))
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """The ground surface z = h(x): breakpoints xs (increasing) and heights zs, linear between."""
+
+    xs: np.ndarray
+    zs: np.ndarray
+
+    def height(self, x):
+        """Ground height beneath x (scalar or array; beyond the ends the end slopes continue)."""
+        return np.interp(x, self.xs, self.zs)
+
+    def slope_at(self, x: float) -> float:
+        """Slope angle (rad) of the segment under x (the later one at a breakpoint)."""
+        i = int(np.clip(np.searchsorted(self.xs, x, side="right") - 1, 0, len(self.xs) - 2))
+        return math.atan2(self.zs[i + 1] - self.zs[i], self.xs[i + 1] - self.xs[i])
+
+    def segments(self):
+        return zip(zip(self.xs[:-1], self.zs[:-1]), zip(self.xs[1:], self.zs[1:]))
+
+
+def terrain_of(config: WorldConfig) -> Terrain:
+    if config.course is None:
+        grade = math.tan(math.radians(config.slope_deg))
+        xs = np.array([-_RUNOUT, _RUNOUT])
+        return Terrain(xs, grade * xs)
+    course = COURSES[config.course]
+    xs, zs = [-_RUNOUT, 0.0, course.start_flat], [0.0, 0.0, 0.0]
+    pieces = list(course.segments)
+    last_slope = pieces[-1][1]
+    pieces.append((_RUNOUT, last_slope))
+    for length, slope in pieces:
+        xs.append(xs[-1] + length)
+        zs.append(zs[-1] + length * math.tan(math.radians(slope)))
+    # Merge collinear neighbours (0 -> start_flat on flat ground) into one box each.
+    keep = [0]
+    for i in range(1, len(xs) - 1):
+        a = (zs[i] - zs[keep[-1]]) / (xs[i] - xs[keep[-1]])
+        b = (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i])
+        if abs(a - b) > 1e-12:
+            keep.append(i)
+    keep.append(len(xs) - 1)
+    return Terrain(np.array([xs[i] for i in keep]), np.array([zs[i] for i in keep]))
+
+
+def _ground_skeleton(terrain: Terrain, friction: float) -> dart.dynamics.Skeleton:
+    ground = dart.dynamics.Skeleton(GROUND_NAME)
+    parent = None
+    for (x0, z0), (x1, z1) in terrain.segments():
+        length = math.hypot(x1 - x0, z1 - z0)
+        angle = math.atan2(z1 - z0, x1 - x0)
+        # Rotation about +y by -angle tilts the box's +x axis up by angle.
+        rotation = dart.math.eulerXYZToMatrix([0.0, -angle, 0.0])
+        top_middle = np.array([(x0 + x1) / 2, 0.0, (z0 + z1) / 2])
+        center = top_middle + rotation @ np.array([0.0, 0.0, -_GROUND_THICKNESS / 2])
+        transform = dart.math.Isometry3()
+        transform.set_rotation(rotation)
+        transform.set_translation(center)
+        if parent is None:
+            joint, body = ground.createWeldJointAndBodyNodePair()
+        else:
+            joint, body = ground.createWeldJointAndBodyNodePair(parent)
+            # Weld transforms are relative to the parent body: compose with its inverse.
+            transform = parent.getWorldTransform().inverse().multiply(transform)
+        joint.setTransformFromParentBodyNode(transform)
+        node = body.createShapeNode(dart.dynamics.BoxShape([length, _GROUND_WIDTH, _GROUND_THICKNESS]))
+        node.createVisualAspect()
+        node.createCollisionAspect()
+        node.createDynamicsAspect().setFrictionCoeff(friction)
+        parent = body
+    return ground
+
+
+def build_world(config: WorldConfig, robot_skeleton) -> tuple[dart.simulation.World, Terrain]:
+    """A fresh DART world: gravity, time step, DART collision detector, the terrain and the robot."""
+    terrain = terrain_of(config)
+    world = dart.simulation.World()
+    world.setGravity([0.0, 0.0, -9.81])
+    world.setTimeStep(config.time_step)
+    world.setCollisionDetector(dart.simulation.CollisionDetectorType.DART)
+    world.addSkeleton(robot_skeleton)
+    world.addSkeleton(_ground_skeleton(terrain, config.friction))
+    return world, terrain
