@@ -1,0 +1,219 @@
+"""GP configuration: the primitive set (functions and terminals) and the engine's parameters.
+
+Both are small frozen dataclasses that check themselves on construction (errors say the fix) and
+convert to and from plain JSON data, so that an engine state file carries its own configuration.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+from symgait.operators import GP_FUNCTIONS, OPERATOR_BY_NAME
+from symgait.serialize import FormatError
+from symgait.sensors import FEEDBACK_INPUTS, PHASE
+
+__all__ = ["PrimitiveSet", "GPConfig", "GAIT_SLOTS", "VARIATION_OPERATORS", "DEFAULT_VARIATION"]
+
+# The leg DOFs a gait genome evolves by default (hip yaw holds its posture).
+GAIT_SLOTS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+
+# Variation operators by name; crossovers take two parents, the others one.
+VARIATION_OPERATORS: tuple[str, ...] = (
+    "subtree_crossover", "slot_swap", "subtree_mutation", "point_mutation",
+    "constant_perturbation", "shrink", "hoist", "reproduction",
+)
+DEFAULT_VARIATION: tuple[tuple[str, float], ...] = (
+    ("subtree_crossover", 0.5), ("slot_swap", 0.1), ("subtree_mutation", 0.15),
+    ("point_mutation", 0.1), ("constant_perturbation", 0.1), ("shrink", 0.03), ("hoist", 0.02),
+)
+
+
+def _weights(value, known, what: str) -> tuple[tuple[str, float], ...]:
+    """Normalise a mapping or pairs of name -> weight into sorted-by-input pairs, checked."""
+    pairs = tuple(value.items()) if isinstance(value, dict) else tuple(tuple(p) for p in value)
+    seen = set()
+    for pair in pairs:
+        if len(pair) != 2:
+            raise ValueError(f"{what}: expected name -> weight pairs, got {pair!r}")
+        name, weight = pair
+        if name not in known:
+            raise ValueError(f"{what}: unknown name {name!r}; choose from {', '.join(known)}")
+        if name in seen:
+            raise ValueError(f"{what}: {name!r} given twice")
+        seen.add(name)
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (
+                math.isfinite(weight) and weight >= 0):
+            raise ValueError(f"{what}: weight of {name!r} must be a finite number >= 0, got {weight!r}")
+    if not any(w > 0 for _, w in pairs):
+        raise ValueError(f"{what}: at least one weight must be > 0")
+    return tuple((str(n), float(w)) for n, w in pairs)
+
+
+@dataclass(frozen=True)
+class PrimitiveSet:
+    """Functions and terminals the GP builds trees from.
+
+    variables: symbol names always available as leaves (gaits: the phase ``phi``; regression: ``x``).
+    feedback_variables: sensory symbol names, available only when ``feedback`` is true.
+    feedback_probability: share of variable leaves drawn from ``feedback_variables`` (when on).
+    functions: operator name -> relative weight, from the table's GP functions (``gp_weight > 0``).
+    erc_range, erc_digits: ephemeral random constants are uniform in the range, rounded to this many
+        significant digits; erc_probability is the share of leaves that are constants.
+    """
+
+    variables: tuple[str, ...] = (PHASE,)
+    feedback: bool = False
+    feedback_variables: tuple[str, ...] = FEEDBACK_INPUTS
+    feedback_probability: float = 0.3
+    functions: tuple[tuple[str, float], ...] = tuple((op.name, op.gp_weight) for op in GP_FUNCTIONS)
+    erc_range: tuple[float, float] = (-1.0, 1.0)
+    erc_digits: int = 3
+    erc_probability: float = 0.3
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass normalisation
+        for name in ("variables", "feedback_variables"):
+            if isinstance(getattr(self, name), str):
+                raise ValueError(f"{name} must be a tuple of names, e.g. ('x',), not a string")
+        set_("variables", tuple(self.variables))
+        set_("feedback_variables", tuple(self.feedback_variables))
+        set_("erc_range", tuple(float(v) for v in self.erc_range))
+        names = self.variables + (self.feedback_variables if self.feedback else ())
+        for name in names:
+            if not (isinstance(name, str) and name.isidentifier()):
+                raise ValueError(f"variable names must be identifiers, got {name!r}")
+            if name in OPERATOR_BY_NAME:
+                raise ValueError(f"variable name {name!r} clashes with an operator name; rename it")
+        if len(set(names)) != len(names):
+            raise ValueError(f"variable names must be unique, got {names}")
+        if not self.variables and not (self.feedback and self.feedback_variables) and self.erc_probability < 1:
+            raise ValueError("no variables: give at least one variable name or set erc_probability=1")
+        gp_names = tuple(op.name for op in GP_FUNCTIONS)
+        set_("functions", _weights(self.functions, gp_names, "PrimitiveSet.functions"))
+        lo, hi = self.erc_range
+        if not (len(self.erc_range) == 2 and math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"erc_range must be (low, high) with low < high, got {self.erc_range}")
+        if not (isinstance(self.erc_digits, int) and 1 <= self.erc_digits <= 15):
+            raise ValueError(f"erc_digits must be an integer in 1..15, got {self.erc_digits!r}")
+        for name in ("erc_probability", "feedback_probability"):
+            p = getattr(self, name)
+            if not (0.0 <= p <= 1.0):
+                raise ValueError(f"{name} must be in [0, 1], got {p!r}")
+
+    @property
+    def terminals(self) -> tuple[str, ...]:
+        """All symbol names that may appear as leaves."""
+        return self.variables + (self.feedback_variables if self.feedback else ())
+
+    @classmethod
+    def gait(cls, *, feedback: bool = False, **changes) -> "PrimitiveSet":
+        """Phase plus (optionally) the per-leg sensory inputs of ``symgait.sensors``."""
+        return cls(variables=(PHASE,), feedback=feedback, feedback_variables=FEEDBACK_INPUTS, **changes)
+
+
+@dataclass(frozen=True)
+class GPConfig:
+    """Parameters of a GP run.
+
+    slots: names of the evolved expressions of a genome (gaits: leg DOFs; regression: ``("y",)``).
+    max_depth, max_size: limits per slot on the canonical SymPy tree (a leaf has depth 0; size is the
+        node count, ``Pow`` exponents and the -1 of a negation included); every genome obeys them.
+    init_depth: (min, max) depth of the grown/full trees of ramped half-and-half initialisation.
+    mutation_depth: maximum depth of the random subtree inserted by subtree mutation.
+    elite: best individuals copied unchanged into the next generation.
+    tournament_size: individuals per fitness tournament (ties go to the smaller one).
+    parsimony: Luke and Panait's double tournament D in [1, 2]: the smaller of two fitness-tournament
+        winners is kept with probability D / 2 (1.0 = lexicographic parsimony only).
+    variation: operator name -> weight (see ``VARIATION_OPERATORS``).
+    internal_node_bias: probability of picking a function (not leaf) node as crossover/mutation point.
+    constant_sigma: relative standard deviation of constant perturbation.
+    max_retries: attempts to produce a child within the limits before returning the parent.
+    """
+
+    slots: tuple[str, ...] = GAIT_SLOTS
+    primitives: PrimitiveSet = field(default_factory=PrimitiveSet)
+    population_size: int = 200
+    max_depth: int = 8
+    max_size: int = 40
+    init_depth: tuple[int, int] = (1, 4)
+    mutation_depth: int = 3
+    elite: int = 2
+    tournament_size: int = 5
+    parsimony: float = 1.4
+    variation: tuple[tuple[str, float], ...] = DEFAULT_VARIATION
+    internal_node_bias: float = 0.9
+    constant_sigma: float = 0.2
+    max_retries: int = 8
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        if isinstance(self.slots, str):
+            raise ValueError(f"slots must be a tuple of names, e.g. ('y',), not a string")
+        set_("slots", tuple(self.slots))
+        set_("init_depth", tuple(self.init_depth))
+        if not self.slots or len(set(self.slots)) != len(self.slots) or not all(
+                isinstance(s, str) and s for s in self.slots):
+            raise ValueError(f"slots must be unique non-empty names, got {self.slots!r}")
+        if not isinstance(self.primitives, PrimitiveSet):
+            raise ValueError("primitives must be a PrimitiveSet")
+        ints = {"population_size": 2, "max_depth": 1, "max_size": 1, "mutation_depth": 0, "elite": 0,
+                "tournament_size": 1, "max_retries": 1}
+        for name, low in ints.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        lo, hi = self.init_depth
+        if not (isinstance(lo, int) and isinstance(hi, int) and 0 <= lo <= hi <= self.max_depth):
+            raise ValueError(f"init_depth must be (min, max) with 0 <= min <= max <= max_depth "
+                             f"({self.max_depth}), got {self.init_depth}")
+        if self.elite >= self.population_size:
+            raise ValueError(f"elite ({self.elite}) must be smaller than population_size ({self.population_size})")
+        if not (1.0 <= self.parsimony <= 2.0):
+            raise ValueError(f"parsimony must be in [1, 2] (1 = lexicographic only), got {self.parsimony!r}")
+        if not (0.0 <= self.internal_node_bias <= 1.0):
+            raise ValueError(f"internal_node_bias must be in [0, 1], got {self.internal_node_bias!r}")
+        if not (self.constant_sigma >= 0 and math.isfinite(self.constant_sigma)):
+            raise ValueError(f"constant_sigma must be a finite number >= 0, got {self.constant_sigma!r}")
+        set_("variation", _weights(self.variation, VARIATION_OPERATORS, "GPConfig.variation"))
+
+    def to_dict(self) -> dict:
+        data = {f.name: getattr(self, f.name) for f in fields(self)}
+        data["primitives"] = {f.name: getattr(self.primitives, f.name) for f in fields(PrimitiveSet)}
+        return _plain(data)
+
+    @classmethod
+    def from_dict(cls, data) -> "GPConfig":
+        """Rebuild from ``to_dict`` data; FormatError naming the problem otherwise."""
+        if not isinstance(data, dict):
+            raise FormatError("GP config: expected an object")
+        prim = data.get("primitives", {})
+        if not isinstance(prim, dict):
+            raise FormatError("GP config: 'primitives' must be an object")
+        for what, klass, mapping in (("GP config", cls, data), ("GP config primitives", PrimitiveSet, prim)):
+            unknown = set(mapping) - {f.name for f in fields(klass)}
+            if unknown:
+                raise FormatError(f"{what}: unknown keys {sorted(unknown)}")
+        try:
+            primitives = PrimitiveSet(**{k: _tuples(v) for k, v in prim.items()})
+            rest = {k: _tuples(v) for k, v in data.items() if k != "primitives"}
+            return cls(primitives=primitives, **rest)
+        except (TypeError, ValueError) as exc:
+            raise FormatError(f"GP config: {exc}") from None
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _tuples(value):
+    """JSON lists back to the tuples the dataclasses hold (checked by their __post_init__)."""
+    if isinstance(value, list):
+        return tuple(_tuples(v) for v in value)
+    if isinstance(value, (str, int, float, bool)):
+        return value
+    raise TypeError(f"unexpected value {value!r} of type {type(value).__name__}")
