@@ -50,8 +50,17 @@ class CPGParams:
         return asdict(self)
 
 
-# Starting point: the CPG of the box-model feasibility study (T 1.543 s, a 0.392, A_b 0.163, A_f 0.118,
-# mu 1.747, A_c 0.112, psi 1.340, lean 0.043), re-tuned on this model (bell width fixed at BELL_K = 4).
+# Parameters: those of the box-model feasibility study (a bounded evolution-strategy search from a hand set,
+# scored on flat ground and +/-6 degrees), kept because they walk unchanged on this model with the bell width
+# fixed at BELL_K = 4 (the study used 4.64). Why each value:
+#   stride_duration 1.543 s  slow and stable: at T = 1.2 s the gait falls after tiny parameter changes;
+#   crouch 0.392 rad         lowers the hip 15 mm so the knees can lift the feet without stretching the leg;
+#   lean 0.043 rad           brings the CoM forward over the soles (it sits behind the foot centre);
+#   balance 0.163 rad        the sway must carry the ZMP past the stance foot's inner edge before lift-off;
+#   flexion 0.118 rad, flexion_phase 1.747 rad  lift just after the sway peak (a little after pi/2);
+#   compass 0.112 rad, compass_phase 1.340 rad  leg swing; 0.16 falls backwards.
+# Measured here (symgait simulate --controller baseline --duration 30): flat ground 1.30 m, 0.044 m/s,
+# drift 47 mm, stride 1.544 s and 0.072 m; slopes -10 to +4 degrees walk 30 s; +6 degrees and steeper fall.
 BASELINE = CPGParams(
     stride_duration=1.543,
     crouch=0.392,

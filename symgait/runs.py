@@ -1,0 +1,116 @@
+"""Run directories: the saved configuration, checkpoints, history and results of one evolution.
+
+Layout of a run directory::
+
+    run.json          every resolved setting (task, GP configuration, seed, evaluator), written once
+    checkpoint.json   the engine state after the last finished generation (population, hall of fame,
+                      RNG), replaced atomically
+    history.jsonl     one JSON object of statistics per finished generation
+    results.csv/.md   the hall of fame with gait figures and simplified formulas
+    *.png             plots
+
+Every write goes to a temporary file in the same directory followed by ``os.replace``, so a killed
+process leaves the previous version intact and loses at most the generation in progress.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["RunError", "RUN_FILE", "CHECKPOINT_FILE", "HISTORY_FILE", "RESULTS_CSV", "RESULTS_MD",
+           "RUNS_ROOT", "atomic_write_text", "write_json", "read_json", "latest_run", "mark_latest",
+           "is_run_dir", "check_run_dir_free"]
+
+RUN_FILE = "run.json"
+CHECKPOINT_FILE = "checkpoint.json"
+HISTORY_FILE = "history.jsonl"
+RESULTS_CSV = "results.csv"
+RESULTS_MD = "results.md"
+RUN_FORMAT = "symgait-run/1"
+_LATEST = "LATEST"
+
+
+class RunError(ValueError):
+    """A run directory that is missing, foreign or corrupt; the message says which and how to fix it."""
+
+
+def RUNS_ROOT() -> Path:  # noqa: N802 - reads like the constant it stands for
+    """Where runs go by default: $SYMGAIT_RUNS or ./runs."""
+    return Path(os.environ.get("SYMGAIT_RUNS", "runs"))
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_json(path: Path, data) -> None:
+    atomic_write_text(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
+
+
+def read_json(path: Path, *, what: str):
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RunError(f"{what} {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RunError(f"cannot read {what} {path}: {exc}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise RunError(f"{what} {path} is corrupt (not valid JSON: {exc}); "
+                       "delete the run directory or restore the file") from None
+
+
+def is_run_dir(path: Path) -> bool:
+    path = Path(path)
+    if not (path / RUN_FILE).is_file():
+        return False
+    try:
+        return json.loads((path / RUN_FILE).read_text(encoding="utf-8")).get("format") == RUN_FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def check_run_dir_free(path: Path) -> None:
+    """A new run may only use a missing or empty directory."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise RunError(f"run directory {path} is a file; choose another --run-dir")
+    if path.is_dir() and any(path.iterdir()):
+        hint = "use --resume to continue it" if is_run_dir(path) else "it holds other files"
+        raise RunError(f"run directory {path} is not empty ({hint}); choose another --run-dir")
+
+
+def mark_latest(run_dir: Path) -> None:
+    root = Path(run_dir).resolve().parent
+    atomic_write_text(root / _LATEST, str(Path(run_dir).resolve()) + "\n")
+
+
+def latest_run(root: Path | None = None) -> Path:
+    """The most recently started run under the runs root (the target of 'best')."""
+    root = Path(root) if root is not None else RUNS_ROOT()
+    marker = root / _LATEST
+    if marker.is_file():
+        candidate = Path(marker.read_text(encoding="utf-8").strip())
+        if is_run_dir(candidate):
+            return candidate
+    runs = [p for p in root.iterdir() if is_run_dir(p)] if root.is_dir() else []
+    if not runs:
+        raise RunError(f"no runs found under {root}/; run 'symgait evolve' first (or set SYMGAIT_RUNS)")
+    return max(runs, key=lambda p: (p / RUN_FILE).stat().st_mtime)

@@ -1,0 +1,131 @@
+"""Walking tasks: where a gait is scored and how its episodes become one fitness.
+
+A task is plain data (``WalkTask``) plus plain functions of episodes. The fitness of a gait is the mean
+over the task's conditions (flat ground, slopes, the course) of the episode score
+
+    score = distance - DRIFT_WEIGHT * |lateral_drift| - fall_penalty - ENERGY_WEIGHT * energy_term
+
+    distance      forward displacement of the centre of mass along the course (m)
+    fall_penalty  0 if the robot stayed up, else FALL_PENALTY + FALL_PENALTY * (1 - fall_time / duration)
+                  (m: an early fall costs more than a late one)
+    energy_term   cost of transport, only when the task's energy_weight > 0
+
+and an invalid episode (NaN targets, exploding state) scores ``INVALID_SCORE``. The stride duration
+is fixed by the task: GP searches the formulas only. This text is saved with every run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from types import MappingProxyType
+from typing import Mapping, Sequence
+
+from symgait.gait import GaitSpec
+from symgait.robot import LEG_DOFS
+
+__all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "FITNESS_FORMULA", "INVALID_SCORE",
+           "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas"]
+
+INVALID_SCORE = -5.0
+FALL_PENALTY = 0.5
+FITNESS_FORMULA = (
+    "fitness = mean over conditions of [distance - drift_weight*|lateral_drift| "
+    "- (fell ? 0.5 + 0.5*(1 - fall_time/duration) : 0) - energy_weight*cost_of_transport]; "
+    f"invalid episode = {INVALID_SCORE}"
+)
+
+DEFAULT_EVOLVED_DOFS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+# Minimal prior knowledge: a crouch of 0.4 rad that keeps the soles flat, nothing about stepping.
+DEFAULT_POSTURE: Mapping[str, float] = MappingProxyType({"hip_pitch": -0.4, "knee": 0.8, "ankle_pitch": -0.4})
+
+
+@dataclass(frozen=True)
+class WalkTask:
+    """Where and how long a gait is tried, and how its episodes are scored."""
+
+    name: str
+    slopes: tuple[float, ...] = (0.0,)
+    course: str | None = None
+    duration: float = 10.0
+    stride_duration: float = 1.543
+    evolved_dofs: tuple[str, ...] = DEFAULT_EVOLVED_DOFS
+    posture: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
+    drift_weight: float = 0.5
+    energy_weight: float = 0.0
+
+    def __post_init__(self):
+        if not (self.duration > 0 and math.isfinite(self.duration)):
+            raise ValueError(f"duration must be a positive number of seconds, got {self.duration}")
+        if not (self.stride_duration > 0 and math.isfinite(self.stride_duration)):
+            raise ValueError(f"stride duration must be a positive number of seconds, got {self.stride_duration}")
+        if not self.slopes and self.course is None:
+            raise ValueError("a task needs at least one slope or a course")
+        for s in self.slopes:
+            if not (math.isfinite(s) and abs(s) <= 30):
+                raise ValueError(f"slopes must be within +/-30 degrees, got {s}")
+        for dof in self.evolved_dofs:
+            if dof not in LEG_DOFS:
+                raise ValueError(f"unknown leg DOF {dof!r}; choose from {', '.join(LEG_DOFS)}")
+        if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
+            raise ValueError("evolved_dofs must name at least one DOF, each once")
+
+    def world_configs(self):
+        """The WorldConfig of every condition (imports the simulation only here)."""
+        from symgait.sim import WorldConfig
+
+        configs = [WorldConfig(slope_deg=s) for s in self.slopes]
+        if self.course is not None:
+            configs.append(WorldConfig(course=self.course))
+        return configs
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["posture"] = dict(self.posture)
+        data["fitness_formula"] = FITNESS_FORMULA
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "WalkTask":
+        fields = {k: v for k, v in data.items() if k != "fitness_formula"}
+        for key in ("slopes", "evolved_dofs"):
+            if key in fields:
+                fields[key] = tuple(fields[key])
+        return cls(**fields)
+
+
+def episode_score(result, *, drift_weight: float, energy_weight: float = 0.0) -> float:
+    """The score of one episode, as in the module docstring."""
+    if result.invalid:
+        return INVALID_SCORE
+    score = float(result.distance) - drift_weight * abs(float(result.lateral_drift))
+    if result.fell:
+        frac = min(1.0, max(0.0, (result.fall_time or 0.0) / result.duration)) if result.duration else 0.0
+        score -= FALL_PENALTY + FALL_PENALTY * (1.0 - frac)
+    if energy_weight > 0:
+        cot = result.cost_of_transport
+        score -= energy_weight * (cot if cot is not None and math.isfinite(cot) else 10.0)
+    return score if math.isfinite(score) else INVALID_SCORE
+
+
+def gait_from_formulas(task: WalkTask, exprs: Sequence, *, name: str = "evolved") -> GaitSpec:
+    """The GaitSpec of a genome: one expression per evolved DOF, on the task's posture and stride."""
+    if len(exprs) != len(task.evolved_dofs):
+        raise ValueError(f"genome has {len(exprs)} formulas, task evolves {len(task.evolved_dofs)} DOFs")
+    return GaitSpec(formulas=dict(zip(task.evolved_dofs, exprs)), stride_duration=task.stride_duration,
+                    posture=dict(task.posture), name=name)
+
+
+TASKS: dict[str, WalkTask] = {
+    "flat": WalkTask(name="flat"),
+    "slope": WalkTask(name="slope", slopes=(-6.0, 0.0, 6.0)),
+    "course": WalkTask(name="course", slopes=(), course="updown", duration=20.0),
+}
+
+
+def make_task(name: str, **overrides) -> WalkTask:
+    if name not in TASKS:
+        raise ValueError(f"unknown task {name!r}; choose from {', '.join(TASKS)}")
+    base = TASKS[name].to_dict()
+    base.update({k: v for k, v in overrides.items() if v is not None})
+    return WalkTask.from_dict(base)

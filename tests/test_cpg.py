@@ -1,0 +1,64 @@
+"""The hand-tuned CPG walks: the issue's acceptance criteria on flat ground."""
+
+import math
+
+import numpy as np
+import pytest
+
+from symgait.cpg import BASELINE, baseline_controller, baseline_spec
+from symgait.robot import LOWER, UPPER, anatomical_sign, joint_index, leg_joint
+from symgait.sensors import N_SENSORS
+from symgait.sim import WorldConfig, run_episode
+
+
+@pytest.fixture(scope="module")
+def flat_walk():
+    return run_episode(baseline_controller(), WorldConfig(), 30.0)
+
+
+def test_walks_30_s_on_flat_ground(flat_walk):
+    r = flat_walk
+    assert r.invalid is None
+    assert not r.fell
+    assert r.velocity >= 0.02
+    assert r.lateral_drift <= 0.25 * r.distance
+    # the gait's own timing is the oscillator's: one stride per stride duration
+    assert r.stride_duration == pytest.approx(BASELINE.stride_duration, rel=0.05)
+    assert r.stride_length > 0.02
+
+
+def test_legs_alternate(flat_walk):
+    ts = flat_walk.timeseries
+    steady = ts[ts["t"] > 5.0]
+    lifted_l = steady["clear_l"] > 0.002
+    lifted_r = steady["clear_r"] > 0.002
+    assert lifted_l.any() and lifted_r.any()
+    assert not (lifted_l & lifted_r).any()  # never both feet in the air: a walk, not a run
+
+
+def test_posture_is_the_anatomical_crouch():
+    q = baseline_controller().step(0.0, np.zeros(N_SENSORS))
+    for side in "lr":
+        knee = q[joint_index(leg_joint("knee", side))] * anatomical_sign("knee", side)
+        assert knee == pytest.approx(2 * BASELINE.crouch)
+    assert np.all(q >= LOWER) and np.all(q <= UPPER)
+
+
+def test_legs_are_mirror_images_half_a_stride_apart():
+    ctrl = baseline_controller()
+    obs = np.zeros(N_SENSORS)
+    T = BASELINE.stride_duration
+    t = 5.0  # after the ramp
+    now, later = ctrl.step(t, obs), ctrl.step(t + T / 2, obs)
+    for dof in ("hip_pitch", "knee", "ankle_pitch"):
+        left = now[joint_index(leg_joint(dof, "l"))] * anatomical_sign(dof, "l")
+        right_later = later[joint_index(leg_joint(dof, "r"))] * anatomical_sign(dof, "r")
+        assert left == pytest.approx(right_later, abs=1e-12)
+
+
+def test_spec_names_every_primitive():
+    spec = baseline_spec()
+    text = " ".join(str(spec.formula(d)) for d in spec.formulas)
+    assert "bell" in text and "sin" in text
+    assert not spec.uses_feedback
+    assert math.isclose(spec.stride_duration, BASELINE.stride_duration)
