@@ -1,0 +1,71 @@
+"""Top-level functions for tests/test_evaluators.py: "spawn" workers import them by name."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import time
+
+_CACHE: dict = {}
+_INITIALIZED: list = []
+
+
+def square(x):
+    return x * x
+
+
+def square_or_raise(x):
+    if x < 0:
+        raise ValueError(f"negative input {x}")
+    return x * x
+
+
+def square_or_exit(x):
+    if x < 0:
+        os._exit(3)
+    return x * x
+
+
+def square_or_sigkill(x):
+    if x < 0:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return x * x
+
+
+def square_or_segfault(x):
+    if x < 0:
+        ctypes.string_at(0)  # reads address 0: SIGSEGV in the worker
+    return x * x
+
+
+def square_or_hang(x):
+    if x < 0:
+        time.sleep(60)
+    return x * x
+
+
+def worker_state(_):
+    """(pid, how many items this process has seen so far): shows workers and caches are reused."""
+    _CACHE["calls"] = _CACHE.get("calls", 0) + 1
+    return os.getpid(), _CACHE["calls"]
+
+
+def set_initialized(tag):
+    _INITIALIZED.append(tag)
+
+
+def initialized_tags(_):
+    return tuple(_INITIALIZED)
+
+
+def failing_initializer():
+    raise RuntimeError("no world today")
+
+
+def unpicklable_result(_):
+    return lambda: None
+
+
+def identity(x):
+    return x
