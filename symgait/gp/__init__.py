@@ -12,8 +12,10 @@ from symgait.gp._evolve import EvolutionResult, SafeTask, evolve
 from symgait.gp._generate import Primitives, ramped_half_and_half, round_significant
 from symgait.gp._genome import Genome, population_from_dict, population_to_dict
 from symgait.gp._halloffame import HallOfFame, HallOfFameEntry
-from symgait.gp._tree import (check_expr, replace_at, subtree_at, tree_depth, tree_size,
-                              variation_points)
+from symgait.gp._report import (latex, round_constants, simplify_for_report, start_report_worker,
+                                stop_report_worker)
+from symgait.gp._tree import (check_expr, replace_at, round_floats, subtree_at, tree_depth,
+                              tree_size, variation_points)
 from symgait.gp._variation import CROSSOVERS, Variation
 
 __all__ = [
@@ -25,5 +27,6 @@ __all__ = [
     "FAILED", "Score", "parse_score", "FitnessCache",
     "Primitives", "ramped_half_and_half", "round_significant",
     "Variation", "CROSSOVERS",
-    "tree_size", "tree_depth", "variation_points", "subtree_at", "replace_at", "check_expr",
+    "simplify_for_report", "round_constants", "latex", "start_report_worker", "stop_report_worker",
+    "round_floats", "tree_size", "tree_depth", "variation_points", "subtree_at", "replace_at", "check_expr",
 ]
