@@ -29,6 +29,9 @@ class Score(tuple):
     def __new__(cls, fitness: float, metrics: dict | None = None):
         return super().__new__(cls, (fitness, metrics or {}))
 
+    def __getnewargs__(self):  # pickling (process pools) must rebuild from (fitness, metrics)
+        return tuple(self)
+
     @property
     def fitness(self) -> float:
         return self[0]
