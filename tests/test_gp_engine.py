@@ -1,0 +1,133 @@
+"""The ask/tell engine and the evolve loop: API, determinism across evaluators, resume, seeding."""
+
+import json
+import subprocess
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+import sympy
+
+from symgait.gp import GAIT_SLOTS, Genome, GPConfig, GPEngine, PrimitiveSet, evolve
+from symgait.gp.bench import bench_gp, hash_fitness
+
+CONFIG = GPConfig(primitives=PrimitiveSet.gait(feedback=True), population_size=30, elite=2)
+
+
+def _reproducible(result_or_engine):
+    engine = getattr(result_or_engine, "engine", result_or_engine)
+    return ([s.reproducible() for s in engine.history],
+            [(e.genome.key, e.fitness, e.complexity, e.generation) for e in engine.hall_of_fame],
+            [g.key for g in engine.population])
+
+
+def _reversed_map(fn, items):
+    """Evaluates in reverse order (results arrive 'out of order'), returns them aligned."""
+    items = list(items)
+    return [fn(g) for g in reversed(items)][::-1]
+
+
+def _crash_on_knee_phi(genome):
+    if "phi" in str(genome["knee"]):
+        raise RuntimeError("simulated crash")
+    return hash_fitness(genome)
+
+
+@pytest.fixture(scope="module")
+def serial_run():
+    return evolve(hash_fitness, CONFIG, generations=4, seed=11)
+
+
+def test_same_seed_same_run_whatever_the_evaluator(serial_run):
+    with ProcessPoolExecutor(2) as pool:
+        pooled = evolve(hash_fitness, CONFIG, generations=4, seed=11, evaluator=pool.map)
+    reordered = evolve(hash_fitness, CONFIG, generations=4, seed=11, evaluator=_reversed_map)
+    assert _reproducible(pooled) == _reproducible(serial_run) == _reproducible(reordered)
+    other = evolve(hash_fitness, CONFIG, generations=4, seed=12)
+    assert _reproducible(other) != _reproducible(serial_run)
+
+
+def test_resume_from_json_state_continues_exactly(serial_run, tmp_path):
+    engine = GPEngine(config=CONFIG, seed=11)
+    evolve(hash_fitness, engine=engine, generations=2)
+    path = tmp_path / "state.json"
+    engine.save(path)
+    resumed = GPEngine.load(path)
+    assert resumed.to_state() == json.loads(json.dumps(engine.to_state()))
+    evolve(hash_fitness, engine=resumed, generations=4)
+    assert _reproducible(resumed) == _reproducible(serial_run)
+    assert resumed.to_state()["rng"] == serial_run.engine.to_state()["rng"]
+    assert resumed.to_state()["cache"] == serial_run.engine.to_state()["cache"]
+
+
+def test_ask_returns_each_uncached_genome_once_and_tell_checks_alignment():
+    engine = GPEngine(config=CONFIG, seed=5)
+    first = engine.ask()
+    assert engine.ask() == first and len({g.key for g in first}) == len(first)
+    with pytest.raises(ValueError, match="one score per genome"):
+        engine.tell([0.0])
+    with pytest.raises(ValueError, match="float fitness"):
+        engine.tell(["good"] * len(first))
+    stats = engine.tell([(hash_fitness(g), {"n": 1}) for g in first])
+    assert stats.evaluations == len(first) and stats.generation == 0 and engine.generation == 1
+    second = engine.ask()
+    assert not ({g.key for g in second} & {g.key for g in first})  # cached ones are not asked again
+    stats = engine.tell([float("nan")] * len(second))  # NaN counts as a failure
+    assert stats.cache_hits == CONFIG.population_size - len(second) and stats.failed >= len(second)
+    assert stats.cache_hits > 0  # elites at least
+
+
+def test_failed_evaluations_score_minus_inf_with_the_error():
+    result = evolve(_crash_on_knee_phi, CONFIG, generations=2, seed=3)
+    failures = [k for k in result.engine.to_state()["cache"]["metrics"] if "error" in k]
+    assert failures and all("simulated crash" in m["error"] for m in failures)
+    assert result.history[0].failed > 0
+    assert all("phi" not in str(e.genome["knee"]) for e in result.hall_of_fame)
+
+
+def test_hall_of_fame_is_a_pareto_front(serial_run):
+    entries = list(serial_run.hall_of_fame)
+    assert entries
+    for a, b in zip(entries, entries[1:]):
+        assert a.complexity < b.complexity and a.fitness < b.fitness
+    best_seen = max(s.best for s in serial_run.history)
+    assert serial_run.best.fitness == best_seen
+
+
+def test_seeding_with_hand_tuned_formulas():
+    from symgait.cpg import baseline_spec
+
+    spec = baseline_spec()
+    seed = {dof: spec.formula(dof) for dof in GAIT_SLOTS}
+    engine = GPEngine(config=CONFIG, seed=0, initial=[seed])
+    assert engine.population[0] == Genome.from_formulas(seed, GAIT_SLOTS)
+    assert engine.population[0]["knee"] == spec.formula("knee")
+    no_feedback = GPConfig(primitives=PrimitiveSet.gait(feedback=False), population_size=10)
+    roll = sympy.Symbol("roll", real=True)
+    with pytest.raises(ValueError, match="roll"):
+        GPEngine(config=no_feedback, seed=0, initial=[{"knee": roll}])
+    tight = GPConfig(primitives=PrimitiveSet.gait(), population_size=10, max_size=3, init_depth=(1, 1))
+    with pytest.raises(ValueError, match="max_size"):
+        GPEngine(config=tight, seed=0, initial=[seed])
+
+
+def test_config_round_trips_and_rejects_bad_values():
+    assert GPConfig.from_dict(json.loads(json.dumps(CONFIG.to_dict()))) == CONFIG
+    for bad in ({"elite": 200}, {"parsimony": 3.0}, {"slots": "knee"}, {"variation": {"magic": 1.0}},
+                {"init_depth": (2, 12)}):
+        with pytest.raises(ValueError):
+            GPConfig(**bad)
+
+
+def test_bench_gp_reports_the_engine_share():
+    report = bench_gp(population=20, generations=2)
+    assert set(report) >= {"engine_seconds_per_generation", "overhead_share"}
+    assert 0.0 < report["overhead_share"] < 1.0
+
+
+def test_gp_never_imports_dart_or_the_simulation():
+    code = ("import sys, symgait.gp, symgait.gp.tasks, symgait.gp.bench; "
+            "bad = [m for m in sys.modules if m.startswith(('dartpy', 'symgait.sim'))]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
