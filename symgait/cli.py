@@ -108,6 +108,134 @@ def _world_label(world) -> str:
     return "flat ground" if world.slope_deg == 0 else f"a {world.slope_deg:+g} degree slope"
 
 
+# ----------------------------------------------------------------------------- evolve
+@cli.command()
+@click.option("--preset", default="quick", show_default=True, help="quick, flat, slope or course.")
+@click.option("--population", type=int, default=None, help="Individuals per generation (>= 2).")
+@click.option("--generations", type=int, default=None, help="Generations in all.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--feedback/--no-feedback", default=None, help="Allow sensory leaves (default: the preset's).")
+@click.option("--slope", type=float, default=None, help="Evolve on this slope (degrees) instead of the preset's ground.")
+@click.option("--stride-duration", type=float, default=None, help="Fixed stride duration T (s).")
+@click.option("--duration", type=float, default=None, help="Simulated seconds per episode.")
+@click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
+@click.option("--workers", type=int, default=None, help="Worker processes (default: one per core; 0: in-process).")
+@click.option("--scheduler", default=None, help="Evaluate on an existing Dask cluster at tcp://HOST:PORT.")
+@click.option("--dask-local", type=int, default=None, help="Start a local Dask cluster of N workers.")
+@click.option("--run-dir", type=click.Path(path_type=Path), default=None,
+              help="Run directory (default: runs/<preset>-seed<S>-<time>).")
+@click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
+@click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
+def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, seed_baseline,
+           workers, scheduler, dask_local, run_dir, resume, quiet):
+    """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
+    from symgait.evaluation import EvaluatorError, check_scheduler_address
+    from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
+                                   start_run)
+    from symgait.progress import BarProgress, LogProgress
+    from symgait.runs import RUNS_ROOT, RunError, latest_run
+
+    if workers is not None and workers < 0:
+        raise CLIError(f"--workers must be >= 0 (0 evaluates in this process), got {workers}")
+    if scheduler is not None:
+        try:
+            check_scheduler_address(scheduler)
+        except EvaluatorError as exc:
+            raise CLIError(str(exc)) from None
+    options = EvaluatorOptions(workers=workers, scheduler=scheduler, dask_local=dask_local)
+    progress = LogProgress() if quiet or not sys.stderr.isatty() else BarProgress()
+    try:
+        if resume:
+            given = {"--population": population, "--generations": generations, "--slope": slope,
+                     "--stride-duration": stride_duration, "--duration": duration}
+            clash = [k for k, v in given.items() if v is not None]
+            if clash:
+                raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
+            target = run_dir if run_dir is not None else latest_run()
+            state = resume_run(target, options=options, progress=progress)
+        else:
+            settings = settings_from_preset(preset, population=population, generations=generations, seed=seed,
+                                            feedback=feedback, slope=slope, stride_duration=stride_duration,
+                                            duration=duration, seed_with_baseline=seed_baseline)
+            if run_dir is None:
+                import datetime as dt
+
+                stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+                run_dir = RUNS_ROOT() / f"{preset}-seed{seed}-{stamp}"
+            state = start_run(settings, run_dir, options=options, progress=progress)
+    except (SettingsError, RunError, EvaluatorError) as exc:
+        raise CLIError(str(exc)) from None
+    except KeyboardInterrupt:
+        click.echo("interrupted: the run directory keeps the last finished generation; "
+                   "continue with 'symgait evolve --resume --run-dir DIR'", err=True)
+        raise click.exceptions.Exit(130)
+    from symgait.evolution import finish_run
+
+    written = finish_run(state)
+    click.echo(f"run directory: {state.run_dir}")
+    for path in written:
+        click.echo(f"wrote {path}")
+
+
+@cli.command()
+@click.argument("run", required=False, type=click.Path(path_type=Path))
+@click.option("--latex", "with_latex", is_flag=True, help="Also print the LaTeX of every formula.")
+def table(run, with_latex):
+    """Print the results table of RUN (default: the latest run)."""
+    from symgait.evolution import TABLE_COLUMNS, load_run, markdown_table, write_results
+    from symgait.runs import RESULTS_CSV, RunError, latest_run
+
+    try:
+        run_dir = run if run is not None else latest_run()
+        state = load_run(run_dir)
+        import pandas as pd
+
+        csv = state.run_dir / RESULTS_CSV
+        data = pd.read_csv(csv) if csv.is_file() else write_results(state)
+    except RunError as exc:
+        raise CLIError(str(exc)) from None
+    click.echo(f"{state.run_dir}: {len(data)} hall-of-fame entries, fittest first")
+    click.echo(markdown_table(data[list(TABLE_COLUMNS)]))
+    dofs = state.settings.task.evolved_dofs
+    for _, row in data.iterrows():
+        click.echo(f"\nrank {row['rank']}:")
+        for dof in dofs:
+            click.echo(f"  {dof:<12} {row[dof]}")
+            if with_latex:
+                click.echo(f"  {'':<12} {row[dof + '_latex']}")
+
+
+# ----------------------------------------------------------------------------- export
+@cli.command()
+@click.option("--lang", type=click.Choice(["c", "python"]), required=True, help="Target language.")
+@click.argument("what")
+@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Output directory (default: generated/<run-name>/<lang>/).")
+def export(lang, what, rank, out_dir):
+    """Write a standalone controller for WHAT: best, a run directory, or a genome/gait JSON file."""
+    from symgait.export import ExportError, export_gait
+    from symgait.resolve import ResolveError, resolve_gait
+
+    try:
+        spec, label = resolve_gait(what, rank=rank)
+    except ResolveError as exc:
+        raise CLIError(str(exc)) from None
+    if out_dir is None:
+        from symgait.paths import project_root
+
+        out_dir = project_root() / "generated" / label / lang
+    try:
+        from symgait.gp import simplify_for_report
+
+        paths = export_gait(spec, lang=lang, out_dir=out_dir, name="controller",
+                            simplify=lambda e: simplify_for_report(e, timeout=2.0))
+    except ExportError as exc:
+        raise CLIError(str(exc)) from None
+    for path in paths:
+        click.echo(str(path))
+
+
 # ----------------------------------------------------------------------------- bench
 @cli.group()
 def bench():

@@ -70,6 +70,10 @@ class WalkTask:
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
 
+    @property
+    def n_conditions(self) -> int:
+        return len(self.slopes) + (self.course is not None)
+
     def world_configs(self):
         """The WorldConfig of every condition (imports the simulation only here)."""
         from symgait.sim import WorldConfig

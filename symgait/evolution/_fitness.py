@@ -1,0 +1,64 @@
+"""The fitness of a gait genome: its episodes on every condition of a walking task.
+
+``GaitFitness`` is a small picklable callable that evaluation workers run. Each worker keeps one
+``Simulation`` per world configuration (built on first use, reset by every run) so that evaluations
+reuse their world; results are bit-identical to a fresh process, so the run does not depend on
+which worker evaluated what.
+"""
+
+from __future__ import annotations
+
+import math
+
+from symgait.gait import FormulaController
+from symgait.walking import WalkTask, episode_score, gait_from_formulas
+
+__all__ = ["GaitFitness", "evaluate_gait", "EPISODE_METRICS"]
+
+# Metrics kept with every score (first condition's episode; distance and falls also per condition).
+EPISODE_METRICS = ("distance", "velocity", "lateral_drift", "fell", "fall_time", "invalid",
+                   "cost_of_transport", "stride_length", "stride_duration", "duty_factor", "energy")
+
+_SIMULATIONS: dict = {}
+
+
+def _simulation(config):
+    from symgait.sim import Simulation
+
+    sim = _SIMULATIONS.get(config)
+    if sim is None:
+        sim = _SIMULATIONS[config] = Simulation(config)
+    return sim
+
+
+def _plain(value):
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
+    """(fitness, metrics, episode results) of a GaitSpec on the task's conditions."""
+    results = [_simulation(config).run(FormulaController(spec), task.duration, record=False)
+               for config in task.world_configs()]
+    scores = [episode_score(r, drift_weight=task.drift_weight, energy_weight=task.energy_weight)
+              for r in results]
+    fitness = sum(scores) / len(scores)
+    metrics = {key: _plain(getattr(results[0], key)) for key in EPISODE_METRICS}
+    if len(results) > 1:
+        metrics["distances"] = [_plain(r.distance) for r in results]
+        metrics["falls"] = sum(bool(r.fell) for r in results)
+    return fitness, metrics, results
+
+
+class GaitFitness:
+    """genome -> (fitness, metrics); the genome's slots are the task's evolved DOFs."""
+
+    def __init__(self, task: WalkTask):
+        self.task = task
+
+    def __call__(self, genome) -> tuple[float, dict]:
+        spec = gait_from_formulas(self.task, [genome[dof] for dof in self.task.evolved_dofs])
+        fitness, metrics, _ = evaluate_gait(self.task, spec)
+        return fitness, metrics

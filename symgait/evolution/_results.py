@@ -1,0 +1,140 @@
+"""A run's results: the hall of fame as a table of gait figures and simplified formulas.
+
+Rank 1 is the fittest entry of the Pareto front (fitness against complexity); ``best`` means rank 1
+of the latest run. Formulas are simplified for reading only (``simplify_for_report``, bounded in
+time); the controllers run and export the unsimplified expressions the GP evaluated.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import sympy
+
+from symgait.gait import GaitSpec
+from symgait.runs import RESULTS_CSV, RESULTS_MD, RunError, atomic_write_text, latest_run
+from symgait.walking import gait_from_formulas
+
+from ._run import RunState, load_run
+
+__all__ = ["ranked_entries", "results_table", "write_results", "gait_from_run", "results_markdown",
+           "TABLE_COLUMNS", "markdown_table", "finish_run"]
+
+TABLE_COLUMNS = ("rank", "fitness", "distance", "velocity", "fell", "cost_of_transport", "stride_length",
+                 "stride_duration", "duty_factor", "complexity", "generation")
+
+
+def ranked_entries(state: RunState) -> list:
+    """Hall-of-fame entries, fittest first (ties: simpler first)."""
+    return sorted(state.engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))
+
+
+def _simplify(expr, timeout: float) -> sympy.Expr:
+    from symgait.gp import simplify_for_report
+
+    return simplify_for_report(expr, timeout=timeout)
+
+
+def results_table(state: RunState, *, timeout: float = 2.0, limit: int | None = None) -> pd.DataFrame:
+    """One row per hall-of-fame entry: gait figures, and every evolved DOF's formula as text and LaTeX."""
+    from symgait.gp import latex
+
+    rows = []
+    for rank, entry in enumerate(ranked_entries(state)[:limit], start=1):
+        m = entry.metrics
+        row = {"rank": rank, "fitness": entry.fitness, "complexity": entry.complexity,
+               "generation": entry.generation}
+        for key in TABLE_COLUMNS:
+            if key not in row:
+                row[key] = m.get(key)
+        for dof in state.settings.task.evolved_dofs:
+            simple = _simplify(entry.genome[dof], timeout)
+            row[dof] = sympy.sstr(simple, full_prec=False)
+            row[f"{dof}_latex"] = latex(simple)
+        rows.append(row)
+    dofs = list(state.settings.task.evolved_dofs)
+    columns = list(TABLE_COLUMNS) + dofs + [f"{d}_latex" for d in dofs]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def _cell(value) -> str:
+    if value is None or (isinstance(value, float) and value != value):
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def markdown_table(table: pd.DataFrame) -> str:
+    """A pipe table (pandas' to_markdown needs the optional tabulate package)."""
+    lines = ["| " + " | ".join(map(str, table.columns)) + " |",
+             "|" + "---|" * len(table.columns)]
+    for row in table.itertuples(index=False):
+        lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
+    return "\n".join(lines)
+
+
+def results_markdown(table: pd.DataFrame, state: RunState) -> str:
+    s = state.settings
+    head = (f"# Results of {state.run_dir.name}\n\n"
+            f"Preset {s.preset}, seed {s.seed}, population {s.gp.population_size}, "
+            f"{state.engine.generation}/{s.generations} generations, feedback "
+            f"{'on' if s.feedback else 'off'}, task {s.task.name} ({s.task.duration:g} s episodes, "
+            f"stride duration {s.task.stride_duration:g} s).\n\n"
+            "Hall of fame (Pareto front of fitness against complexity), fittest first. "
+            "Formulas give each leg DOF's anatomical offset from the posture (rad), left-leg view.\n\n")
+    figures = markdown_table(table[list(TABLE_COLUMNS)]) if len(table) else "(empty)"
+    lines = [head, figures, "\n\n## Formulas\n"]
+    for _, row in table.iterrows():
+        lines.append(f"\n### rank {row['rank']}\n")
+        for dof in s.task.evolved_dofs:
+            lines.append(f"- {dof}: `{row[dof]}`  ")
+            lines.append(f"  $${row[f'{dof}_latex']}$$")
+    return "\n".join(lines) + "\n"
+
+
+def write_results(state: RunState, *, timeout: float = 2.0) -> pd.DataFrame:
+    table = results_table(state, timeout=timeout)
+    atomic_write_text(state.run_dir / RESULTS_CSV, table.to_csv(index=False))
+    atomic_write_text(state.run_dir / RESULTS_MD, results_markdown(table, state))
+    return table
+
+
+def gait_from_run(run_dir: Path | None, *, rank: int = 1) -> tuple[GaitSpec, str]:
+    """The GaitSpec of a hall-of-fame entry (rank 1 = fittest) of a run (None: the latest)."""
+    run_dir = latest_run() if run_dir is None else Path(run_dir)
+    state = load_run(run_dir)
+    entries = ranked_entries(state)
+    if not entries:
+        raise RunError(f"run {run_dir} has no hall of fame yet")
+    if isinstance(rank, bool) or not isinstance(rank, int) or not 1 <= rank <= len(entries):
+        raise RunError(f"--rank must be between 1 and {len(entries)} for run {run_dir}, got {rank}")
+    entry = entries[rank - 1]
+    name = f"{run_dir.name}_rank{rank}"
+    exprs = [entry.genome[dof] for dof in state.settings.task.evolved_dofs]
+    return gait_from_formulas(state.settings.task, exprs, name=name), name
+
+
+def finish_run(state: RunState, *, timeout: float = 2.0) -> list[Path]:
+    """Results table, progress plot and the best gait's functional analysis; returns the paths written."""
+    from symgait.plots import plot_functional, plot_history
+
+    from ._fitness import evaluate_gait
+    from ._run import read_history_records
+
+    paths = []
+    write_results(state, timeout=timeout)
+    paths += [state.run_dir / RESULTS_CSV, state.run_dir / RESULTS_MD]
+    records = read_history_records(state.run_dir, state.engine.generation)
+    if records:
+        paths.append(plot_history(records, state.run_dir / "fitness.png"))
+    if len(state.engine.hall_of_fame):
+        from symgait.gait import FormulaController
+        from symgait.sim import run_episode
+
+        spec, name = gait_from_run(state.run_dir, rank=1)
+        config = state.settings.task.world_configs()[0]
+        result = run_episode(FormulaController(spec), config, state.settings.task.duration)
+        paths.append(plot_functional({f"best of {state.run_dir.name}": result}, state.run_dir / "functional.png"))
+    return paths

@@ -1,0 +1,113 @@
+"""The settings of an evolution run: presets, overrides, and their JSON form saved in every run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from symgait.gp import GPConfig, PrimitiveSet
+from symgait.walking import DEFAULT_EVOLVED_DOFS, WalkTask, make_task
+
+__all__ = ["EvolveSettings", "PRESETS", "settings_from_preset", "SettingsError"]
+
+
+class SettingsError(ValueError):
+    """Settings that cannot make a run; the message says the fix."""
+
+
+@dataclass(frozen=True)
+class EvolveSettings:
+    """Everything that determines a run's result (evaluation backend settings do not: see run.json)."""
+
+    preset: str
+    task: WalkTask
+    gp: GPConfig
+    generations: int
+    seed: int
+    seed_with_baseline: bool = False
+    timeout: float | None = None  # s per evaluation; None: 30 s + 10x the simulated time
+
+    def __post_init__(self):
+        if isinstance(self.generations, bool) or not isinstance(self.generations, int) or self.generations < 1:
+            raise SettingsError(f"--generations must be an integer >= 1, got {self.generations!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise SettingsError(f"--seed must be a non-negative integer, got {self.seed!r}")
+        if self.timeout is not None and not (self.timeout > 0 and math.isfinite(self.timeout)):
+            raise SettingsError(f"timeout must be a positive number of seconds, got {self.timeout!r}")
+
+    @property
+    def feedback(self) -> bool:
+        return self.gp.primitives.feedback
+
+    @property
+    def evaluation_timeout(self) -> float:
+        if self.timeout is not None:
+            return self.timeout
+        episodes = self.task.n_conditions
+        return 30.0 + 10.0 * self.task.duration * episodes
+
+    def to_dict(self) -> dict:
+        return {"preset": self.preset, "task": self.task.to_dict(), "gp": self.gp.to_dict(),
+                "generations": self.generations, "seed": self.seed,
+                "seed_with_baseline": self.seed_with_baseline, "timeout": self.timeout}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "EvolveSettings":
+        try:
+            return cls(preset=str(data["preset"]), task=WalkTask.from_dict(data["task"]),
+                       gp=GPConfig.from_dict(data["gp"]), generations=data["generations"],
+                       seed=data["seed"], seed_with_baseline=bool(data.get("seed_with_baseline", False)),
+                       timeout=data.get("timeout"))
+        except (KeyError, TypeError) as exc:
+            raise SettingsError(f"run settings are incomplete or malformed ({exc})") from None
+
+
+def _gp(population: int, feedback: bool) -> GPConfig:
+    # Per-DOF trees stay small enough to read: depth 6, 25 nodes (a CPG line like 0.1*bell(phi - 1.7)
+    # has 6). Constants in [-1, 1] rad cover every useful joint amplitude and phase.
+    return GPConfig(slots=DEFAULT_EVOLVED_DOFS, primitives=PrimitiveSet.gait(feedback=feedback),
+                    population_size=population, max_depth=6, max_size=25, init_depth=(1, 3),
+                    elite=max(1, population // 16), tournament_size=3)
+
+
+# name -> (task name, task overrides, population, generations, feedback)
+PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
+    "quick": ("flat", {"duration": 10.0}, 24, 8, False),
+    "flat": ("flat", {"duration": 12.0}, 60, 25, False),
+    "slope": ("slope", {"duration": 12.0}, 60, 25, True),
+    "course": ("course", {"duration": 20.0}, 60, 25, True),
+}
+
+
+def settings_from_preset(preset: str = "quick", *, population: int | None = None,
+                         generations: int | None = None, seed: int = 0, feedback: bool | None = None,
+                         slope: float | None = None, stride_duration: float | None = None,
+                         duration: float | None = None, seed_with_baseline: bool = False,
+                         timeout: float | None = None) -> EvolveSettings:
+    """A preset with the user's overrides; errors name the option to fix."""
+    if preset not in PRESETS:
+        raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
+    task_name, task_overrides, pop, gens, fb = PRESETS[preset]
+    if population is not None and (isinstance(population, bool) or population < 2):
+        raise SettingsError(f"--population must be at least 2, got {population}")
+    overrides = dict(task_overrides)
+    if duration is not None:
+        overrides["duration"] = duration
+    if stride_duration is not None:
+        overrides["stride_duration"] = stride_duration
+    if slope is not None:
+        if not (math.isfinite(slope) and abs(slope) <= 30):
+            raise SettingsError(f"--slope must be within +/-30 degrees, got {slope}")
+        overrides["slopes"] = (float(slope),)
+        overrides["course"] = None
+    try:
+        task = make_task(task_name, **overrides)
+        gp = _gp(population or pop, fb if feedback is None else feedback)
+        if gp.elite >= gp.population_size:
+            gp = replace(gp, elite=gp.population_size - 1)
+        return EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
+                              seed_with_baseline=seed_with_baseline, timeout=timeout)
+    except SettingsError:
+        raise
+    except ValueError as exc:
+        raise SettingsError(str(exc)) from None

@@ -1,0 +1,68 @@
+"""Progress of an evolution on the terminal: a live bar (rich) or one log line per generation."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+__all__ = ["BarProgress", "LogProgress", "format_record"]
+
+
+def _num(value, fmt: str) -> str:
+    return "-" if value is None else format(value, fmt)
+
+
+def format_record(record: dict) -> str:
+    return (f"gen {record['generation']:>3}  best {_num(record.get('hof_best_fitness'), '+.3f')}  "
+            f"median {_num(record.get('median'), '+.3f')}  velocity {_num(record.get('best_velocity'), '.4f')} m/s  "
+            f"evals {record['evaluations']:>3} ({_num(record.get('evaluations_per_second'), '.2f')}/s)  "
+            f"cache hits {record['cache_hits']}  size {record['mean_size']:.1f}")
+
+
+class LogProgress:
+    """One plain line per generation (``--quiet``, or when stderr is not a terminal)."""
+
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+        self._t0 = time.perf_counter()
+        self._done = self._total = 0
+
+    def start(self, *, done: int, total: int) -> None:
+        self._done, self._total = done, total
+        self._t0 = time.perf_counter()
+        print(f"evolving: generation {done}/{total}", file=self.stream, flush=True)
+
+    def generation(self, record: dict) -> None:
+        self._done += 1
+        print(format_record(record), file=self.stream, flush=True)
+
+    def finish(self) -> None:
+        print(f"done in {time.perf_counter() - self._t0:.1f} s", file=self.stream, flush=True)
+
+
+class BarProgress:
+    """A live bar: generations done, ETA, best fitness and velocity, evaluations per second."""
+
+    def __init__(self):
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                                   TimeRemainingColumn)
+
+        self._progress = Progress(TextColumn("[bold]evolve"), BarColumn(), MofNCompleteColumn(),
+                                  TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
+                                  TextColumn("{task.fields[status]}"), console=Console(stderr=True),
+                                  transient=False)
+        self._task = None
+
+    def start(self, *, done: int, total: int) -> None:
+        self._progress.start()
+        self._task = self._progress.add_task("evolve", total=total, completed=done, status="")
+
+    def generation(self, record: dict) -> None:
+        status = (f"best {_num(record.get('hof_best_fitness'), '+.3f')}  "
+                  f"v {_num(record.get('best_velocity'), '.4f')} m/s  "
+                  f"{_num(record.get('evaluations_per_second'), '.2f')} evals/s")
+        self._progress.update(self._task, advance=1, status=status)
+
+    def finish(self) -> None:
+        self._progress.stop()
