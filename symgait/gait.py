@@ -15,6 +15,11 @@ Semantics, identical in the lambdified controller below and in the generated Pyt
 * model angle = anatomical sign * anatomical angle (``symgait.robot.anatomical_sign``), clamped to the
   joint limits; formulas are evaluated only once s(t) > 0; a NaN input reads as 0; a formula value
   that is not finite (or whose evaluation overflows) counts as 0, so that joint holds its posture;
+* arithmetic: IEEE doubles, evaluated in the order SymPy's Python code printer writes the formula,
+  constants exactly (repr round-trip), libm for sin/cos/tanh/exp/pow; an operation that raises in
+  Python (``**`` overflow or 0 to a negative power, sin/cos of an infinity, division by zero) fails
+  the formula (value 0 as above); the generated C makes such an operation NaN instead, and NaN
+  propagates through every operator (``pdiv`` included), so both agree bit for bit;
 * arms and head hold ``fixed`` model angles (default the zero pose).
 """
 
@@ -27,6 +32,7 @@ from typing import Mapping
 
 import numpy as np
 import sympy
+from sympy.printing.pycode import PythonCodePrinter
 
 from symgait.operators import LAMBDIFY_MODULES
 from symgait.robot import (JOINT_NAMES, LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER, anatomical_sign,
@@ -137,6 +143,20 @@ class GaitSpec:
         return np.clip(q, LOWER, UPPER)
 
 
+class _ExactFloatPrinter(PythonCodePrinter):
+    """lambdify's default printer, except that floats print exactly (repr) rather than to 15 digits."""
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+
+def _lambdify(expr: sympy.Expr):
+    user_functions = {name: name for module in LAMBDIFY_MODULES if isinstance(module, dict) for name in module}
+    printer = _ExactFloatPrinter({"fully_qualified_modules": False, "inline": True,
+                                  "allow_unknown_functions": True, "user_functions": user_functions})
+    return sympy.lambdify(INPUT_SYMBOLS, expr, modules=LAMBDIFY_MODULES, printer=printer)
+
+
 class FormulaController:
     """Runs a GaitSpec by lambdifying its formulas with the operator table's scalar functions."""
 
@@ -149,7 +169,7 @@ class FormulaController:
         for dof in LEG_DOFS:
             expr = spec.formula(dof)
             if expr != 0:
-                self._funcs[dof] = sympy.lambdify(INPUT_SYMBOLS, expr, modules=LAMBDIFY_MODULES)
+                self._funcs[dof] = _lambdify(expr)
         self._inputs = leg_inputs_index()
 
     def reset(self) -> None:

@@ -12,7 +12,8 @@ Custom primitives are SymPy ``Function`` subclasses so that formulas stay readab
 * ``bell(x) = exp(BELL_K * (cos(x) - 1))``: the discrete motion primitive, a smooth 2*pi-periodic
   bump of the phase with peak 1 at x = 0 and floor exp(-2*BELL_K). BELL_K = 4 gives a bump about a
   third of a stride wide; GP narrows it by products (``bell(x)**2`` has width K = 8).
-* ``pdiv(a, b) = a / b`` if ``|b| > PDIV_EPS`` else ``1``: protected division (Koza's convention).
+* ``pdiv(a, b) = a / b`` if ``|b| > PDIV_EPS`` else ``1``: protected division (Koza's convention);
+  NaN if ``a`` or ``b`` is NaN, so that a non-finite intermediate is never absorbed by the guard.
 """
 
 from __future__ import annotations
@@ -46,7 +47,11 @@ def py_bell(x: float) -> float:
 
 
 def py_pdiv(a: float, b: float) -> float:
-    return a / b if abs(b) > PDIV_EPS else 1.0
+    if abs(b) > PDIV_EPS:
+        return a / b
+    # NaN in, NaN out: the guard must not turn a failed evaluation into a valid 1 (the generated C
+    # maps Python's arithmetic errors to NaN and relies on NaN reaching the formula value).
+    return 1.0 if (a == a and b == b) else math.nan
 
 
 class bell(sympy.Function):  # noqa: N801 - SymPy functions are lower case

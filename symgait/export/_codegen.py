@@ -1,0 +1,247 @@
+"""Code generation: a GaitSpec as a standalone Python module or a C99 .h/.c pair with a demo main.
+
+The formulas print through the table-driven printers (``_python_printer``, ``_c_printer``); the file
+skeletons are Jinja2 templates in ``templates/`` rendered from one context built here, so the Python
+and the C carry the same constants, mapping and semantics (``symgait.gait``). Output is deterministic:
+the same spec gives byte-identical files.
+"""
+
+from __future__ import annotations
+
+import json
+import keyword
+import math
+import re
+from dataclasses import replace
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+from typing import Callable
+
+import jinja2
+import sympy
+
+from symgait.gait import INPUT_SYMBOLS, GaitSpec, side_input_table
+from symgait.operators import BELL_K, PDIV_EPS
+from symgait.paths import templates_dir
+from symgait.robot import JOINT_NAMES, LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER
+from symgait.sensors import SENSOR_NAMES
+from symgait.serialize import gait_to_dict
+
+from ._c_printer import c_code
+from ._errors import ExportError
+from ._python_printer import python_code
+
+__all__ = ["LANGUAGES", "export_gait", "render_python", "render_c", "controller_name", "exported_spec",
+           "template_environment", "generator_label"]
+
+LANGUAGES = ("python", "c")
+_NAME_RE = re.compile(r"^[a-z][a-z0-9_]{0,47}$")
+_C_KEYWORDS = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto if inline "
+    "int long register restrict return short signed sizeof static struct switch typedef union unsigned "
+    "void volatile while".split())
+# main.c sits beside the controller; a module named math would shadow the import it needs.
+_RESERVED = frozenset({"main", "math", "gait", "symgait"}) | _C_KEYWORDS
+
+_SIDE_WORD = {"l": "left", "r": "right"}
+_SENSOR_UNITS = (
+    (("roll", "pitch"), "rad, torso Euler angle in the world frame"),
+    (("gyro_",), "rad/s, torso angular velocity in the torso frame"),
+    (("acc_",), "m/s^2, specific force in the torso frame (+9.81 on z standing)"),
+    (("load_",), "sole normal force / robot weight"),
+    (("fsr_",), "sole corner force / robot weight"),
+    (("cop_",), "m, centre of pressure minus CoM projection, heading frame"),
+    (("com_x", "com_y"), "m, CoM in the course frame relative to the start"),
+    (("com_z",), "m, CoM height above the ground"),
+    (("clear_",), "m, sole clearance above the ground"),
+    (("q_",), "rad, measured joint angle"),
+)
+
+
+def generator_label() -> str:
+    try:
+        version = metadata.version("symgait")
+    except metadata.PackageNotFoundError:
+        version = "unknown"
+    return f"symgait {version} (symgait.export)"
+
+
+def _sensor_unit(name: str) -> str:
+    for prefixes, unit in _SENSOR_UNITS:
+        if any(name == p or (p.endswith("_") and name.startswith(p)) for p in prefixes):
+            return unit
+    return ""
+
+
+def controller_name(spec: GaitSpec, name: str | None = None) -> str:
+    """The identifier used for file names and C prefixes: ``name`` checked, or derived from the gait."""
+    if name is not None:
+        if not isinstance(name, str) or not _NAME_RE.match(name) or name in _RESERVED or keyword.iskeyword(name):
+            raise ExportError(f"controller name {name!r} is not usable; use lower-case letters, digits and "
+                              "'_', starting with a letter (at most 48 characters, not a C or Python "
+                              f"keyword nor one of {', '.join(sorted(_RESERVED - _C_KEYWORDS))})")
+        return name
+    derived = re.sub(r"[^a-z0-9_]+", "_", str(spec.name).lower()).strip("_")[:40] or "gait"
+    if not derived[0].isalpha() or derived in _RESERVED or keyword.iskeyword(derived):
+        derived = f"gait_{derived}"
+    return derived
+
+
+def exported_spec(spec: GaitSpec, simplify: Callable[[sympy.Expr], sympy.Expr] | None = None) -> GaitSpec:
+    """The spec whose formulas the generated code prints: each formula passed through ``simplify``."""
+    if not isinstance(spec, GaitSpec):
+        raise ExportError(f"expected a symgait.gait.GaitSpec, got {type(spec).__name__}")
+    for label, mapping in (("posture", spec.posture), ("fixed", spec.fixed)):
+        for key, value in mapping.items():
+            if not math.isfinite(float(value)):
+                raise ExportError(f"{label}[{key!r}] = {value!r} is not a finite angle")
+    for label in ("stand_time", "ramp_strides"):
+        if not math.isfinite(float(getattr(spec, label))):
+            raise ExportError(f"{label} = {getattr(spec, label)!r} is not finite")
+    if simplify is None:
+        return spec
+    formulas = {}
+    for dof in spec.formulas:
+        result = simplify(spec.formula(dof))
+        if not isinstance(result, sympy.Basic):
+            raise ExportError(f"simplify returned {type(result).__name__} for {dof}; it must return a SymPy expression")
+        formulas[dof] = result
+    return replace(spec, formulas=formulas)
+
+
+def _formula_comment(expr: sympy.Expr) -> str:
+    return sympy.sstr(expr, full_prec=False).replace("*/", "* /")
+
+
+def _context(spec: GaitSpec, name: str) -> dict:
+    formulas = []
+    used: set[sympy.Symbol] = set()
+    for k, dof in enumerate(LEG_DOFS):
+        expr = spec.formula(dof)
+        if expr == 0:  # the reference (FormulaController) skips exactly these
+            continue
+        where = f"formula for {dof}"
+        formulas.append({"dof": dof, "slot": k, "python": python_code(expr, where=where),
+                         "c": c_code(expr, where=where), "comment": _formula_comment(expr),
+                         "symbols": [s.name for s in INPUT_SYMBOLS if s in expr.free_symbols]})
+        used |= expr.free_symbols
+    inputs = [s.name for s in INPUT_SYMBOLS if s in used]
+    with_formula = {f["dof"] for f in formulas}
+    # static C helpers must all be used (-Wunused-function under -Werror)
+    c_helpers = set(re.findall(r"\b(symgait_\w+)\(", " ".join(f["c"] for f in formulas)))
+    base = spec.base_targets()
+    sides = []
+    for side in SIDES:
+        feedback = []
+        for (input_name, sensor, sign), symbol in zip(side_input_table(side), INPUT_SYMBOLS[1:]):
+            if symbol.name in inputs:
+                feedback.append({"name": input_name, "slot": INPUT_SYMBOLS.index(symbol), "sensor": sensor,
+                                 "sensor_name": SENSOR_NAMES[sensor], "negate": sign < 0})
+        outputs = [f"{f['dof']}_{side}" for f in formulas]
+        sides.append({"side": side, "word": _SIDE_WORD[side], "feedback": feedback,
+                      "unpack": ", ".join(outputs) + ("," if len(outputs) == 1 else ""),
+                      "call_args": ", ".join(f"{n}_{side}" for n in inputs)})
+    slots = []
+    for dof, side, index, gain in spec.leg_slots():
+        slots.append({"dof": dof, "side": side, "word": _SIDE_WORD[side], "index": index,
+                      "joint": JOINT_NAMES[index], "gain": repr(float(gain)),
+                      "posture": repr(float(spec.posture.get(dof, 0.0))),
+                      "lower": repr(float(LOWER[index])), "upper": repr(float(UPPER[index])),
+                      "formula": dof in with_formula, "slot": LEG_DOFS.index(dof)})
+    return {
+        "generator": generator_label(),
+        "name": name,
+        "NAME": name.upper(),
+        "gait_name": str(spec.name),
+        "stride_duration": repr(float(spec.stride_duration)),
+        "stand_time": repr(float(spec.stand_time)),
+        "ramp_strides": repr(float(spec.ramp_strides)),
+        "ramp_time": repr(float(spec.ramp_time)),
+        "bell_k": repr(float(BELL_K)),
+        "pdiv_eps": repr(float(PDIV_EPS)),
+        "n_joints": N_JOINTS,
+        "n_sensors": len(SENSOR_NAMES),
+        "n_inputs": len(INPUT_SYMBOLS),
+        "leg_dofs": list(LEG_DOFS),
+        "joints": [{"index": i, "name": n, "macro": n.upper(), "lower": repr(float(LOWER[i])),
+                    "upper": repr(float(UPPER[i])), "base": repr(float(base[i]))}
+                   for i, n in enumerate(JOINT_NAMES)],
+        "sensors": [{"index": i, "name": n, "macro": n.upper(), "unit": _sensor_unit(n)}
+                    for i, n in enumerate(SENSOR_NAMES)],
+        "input_names": [s.name for s in INPUT_SYMBOLS],
+        "inputs": inputs,
+        "formulas": formulas,
+        "formula_dofs": [f["dof"] for f in formulas],
+        "sides": sides,
+        "slots": slots,
+        "fixed": {k: repr(float(v)) for k, v in sorted(spec.fixed.items())},
+        "c_helpers": sorted(c_helpers),
+    }
+
+
+@lru_cache(maxsize=1)
+def template_environment() -> jinja2.Environment:
+    directory = templates_dir()
+    if not (directory / "controller.py.j2").is_file():
+        raise ExportError(f"code templates not found in {directory}; reinstall symgait from its checkout "
+                          "(pip install -e .) or set SYMGAIT_ROOT")
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(directory)), undefined=jinja2.StrictUndefined,
+                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+                              autoescape=False)
+
+
+def _render(template: str, context: dict) -> str:
+    return template_environment().get_template(template).render(**context)
+
+
+def render_python(spec: GaitSpec, name: str | None = None) -> str:
+    """The source of the standalone Python module for ``spec``."""
+    return _render("controller.py.j2", _context(spec, controller_name(spec, name)))
+
+
+def render_c(spec: GaitSpec, name: str | None = None) -> dict[str, str]:
+    """The C sources for ``spec``: file name -> text (``<name>.h``, ``<name>.c``, ``main.c``)."""
+    name = controller_name(spec, name)
+    context = _context(spec, name)
+    return {f"{name}.h": _render("controller.h.j2", context),
+            f"{name}.c": _render("controller.c.j2", context),
+            "main.c": _render("main.c.j2", context)}
+
+
+def _check_language(lang) -> str:
+    if lang not in LANGUAGES:
+        raise ExportError(f"unknown language {lang!r}; choose one of: {', '.join(LANGUAGES)}")
+    return lang
+
+
+def export_gait(spec: GaitSpec, *, lang: str, out_dir, name: str | None = None,
+                simplify: Callable[[sympy.Expr], sympy.Expr] | None = None) -> list[Path]:
+    """Write the controller for ``spec`` in ``lang`` ('python' or 'c') to ``out_dir``; return the paths.
+
+    python writes ``<name>.py``; c writes ``<name>.h``, ``<name>.c`` and ``main.c``. A ``gait.json``
+    (``symgait.serialize.gait_to_dict`` of the exported formulas) is written beside them for
+    provenance. ``simplify`` maps each formula before printing (default: print it as given).
+    """
+    lang = _check_language(lang)
+    if out_dir is None:
+        raise ExportError("out_dir is required: the directory to write the generated files to")
+    name = controller_name(spec, name)
+    exported = exported_spec(spec, simplify)
+    files = {f"{name}.py": render_python(exported, name)} if lang == "python" else render_c(exported, name)
+    provenance = gait_to_dict(exported)
+    provenance["generator"] = generator_label()
+    if exported is not spec:
+        provenance["source_formulas"] = gait_to_dict(spec)["formulas"]
+    files["gait.json"] = json.dumps(provenance, indent=2, sort_keys=True) + "\n"
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for file_name, text in files.items():
+            path = out / file_name
+            path.write_text(text, encoding="utf-8", newline="\n")
+            paths.append(path)
+    except OSError as exc:
+        raise ExportError(f"cannot write to {out}: {exc}") from None
+    return paths
