@@ -1,6 +1,7 @@
 """The ask/tell engine and the evolve loop: API, determinism across evaluators, resume, seeding."""
 
 import json
+import os
 import subprocess
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -58,6 +59,17 @@ def test_resume_from_json_state_continues_exactly(serial_run, tmp_path):
     assert _reproducible(resumed) == _reproducible(serial_run)
     assert resumed.to_state()["rng"] == serial_run.engine.to_state()["rng"]
     assert resumed.to_state()["cache"] == serial_run.engine.to_state()["cache"]
+
+
+def test_resume_in_another_process_with_another_hash_seed(serial_run, tmp_path):
+    engine = GPEngine(config=CONFIG, seed=11)
+    evolve(hash_fitness, engine=engine, generations=2)
+    engine.save(tmp_path / "state.json")
+    code = ("import sys; from symgait.gp import GPEngine, evolve; from symgait.gp.bench import hash_fitness; "
+            "e = GPEngine.load(sys.argv[1]); evolve(hash_fitness, engine=e, generations=4); e.save(sys.argv[1])")
+    env = {**os.environ, "PYTHONHASHSEED": "987"}
+    subprocess.run([sys.executable, "-c", code, str(tmp_path / "state.json")], check=True, env=env)
+    assert _reproducible(GPEngine.load(tmp_path / "state.json")) == _reproducible(serial_run)
 
 
 def test_ask_returns_each_uncached_genome_once_and_tell_checks_alignment():

@@ -16,7 +16,7 @@ from symgait.gp import (VARIATION_OPERATORS, Genome, GPConfig, Primitives, Primi
 from symgait.operators import bell, pdiv, py_bell, py_pdiv
 from symgait.sensors import FEEDBACK_INPUTS
 
-SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 configs = st.builds(
     lambda feedback, max_depth, max_size, erc: GPConfig(
