@@ -21,6 +21,8 @@ from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 from typing import Mapping, Sequence
 
+import sympy
+
 from symgait.gait import GaitSpec
 from symgait.robot import LEG_DOFS
 
@@ -28,10 +30,12 @@ __all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "FITNESS_FORMULA",
            "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas"]
 
 INVALID_SCORE = -5.0
-FALL_PENALTY = 0.5
+# A fall costs more than any gait gains in an episode (1 m; 0.05 m/s walks 0.5 m in 10 s), so
+# a gait that lunges forward and falls never beats one that stays up.
+FALL_PENALTY = 1.0
 FITNESS_FORMULA = (
     "fitness = mean over conditions of [distance - drift_weight*|lateral_drift| "
-    "- (fell ? 0.5 + 0.5*(1 - fall_time/duration) : 0) - energy_weight*cost_of_transport]; "
+    f"- (fell ? {FALL_PENALTY:g}*(2 - fall_time/duration) : 0) - energy_weight*cost_of_transport]; "
     f"invalid episode = {INVALID_SCORE}"
 )
 
@@ -53,6 +57,7 @@ class WalkTask:
     posture: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
     drift_weight: float = 0.5
     energy_weight: float = 0.0
+    amplitude: float = 0.15
 
     def __post_init__(self):
         if not (self.duration > 0 and math.isfinite(self.duration)):
@@ -67,6 +72,8 @@ class WalkTask:
         for dof in self.evolved_dofs:
             if dof not in LEG_DOFS:
                 raise ValueError(f"unknown leg DOF {dof!r}; choose from {', '.join(LEG_DOFS)}")
+        if not (self.amplitude > 0 and math.isfinite(self.amplitude)):
+            raise ValueError(f"amplitude must be a positive number of radians, got {self.amplitude}")
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
 
@@ -113,10 +120,17 @@ def episode_score(result, *, drift_weight: float, energy_weight: float = 0.0) ->
 
 
 def gait_from_formulas(task: WalkTask, exprs: Sequence, *, name: str = "evolved") -> GaitSpec:
-    """The GaitSpec of a genome: one expression per evolved DOF, on the task's posture and stride."""
+    """The GaitSpec of a genome: one expression per evolved DOF, on the task's posture and stride.
+
+    A genome's expressions are in units of ``task.amplitude`` radians: the primitives (sin, cos,
+    bell) have unit amplitude, so a random tree moves a joint by about that much, the range of a
+    walking gait, rather than by a radian or more. The gait's formula is ``amplitude * expression``.
+    """
     if len(exprs) != len(task.evolved_dofs):
         raise ValueError(f"genome has {len(exprs)} formulas, task evolves {len(task.evolved_dofs)} DOFs")
-    return GaitSpec(formulas=dict(zip(task.evolved_dofs, exprs)), stride_duration=task.stride_duration,
+    scale = sympy.Float(task.amplitude)
+    formulas = {dof: scale * expr for dof, expr in zip(task.evolved_dofs, exprs)}
+    return GaitSpec(formulas=formulas, stride_duration=task.stride_duration,
                     posture=dict(task.posture), name=name)
 
 

@@ -48,8 +48,10 @@ def results_table(state: RunState, *, timeout: float = 2.0, limit: int | None = 
         for key in TABLE_COLUMNS:
             if key not in row:
                 row[key] = m.get(key)
-        for dof in state.settings.task.evolved_dofs:
-            simple = _simplify(entry.genome[dof], timeout)
+        task = state.settings.task
+        spec = gait_from_formulas(task, [entry.genome[dof] for dof in task.evolved_dofs])
+        for dof in task.evolved_dofs:
+            simple = _simplify(spec.formula(dof), timeout)
             row[dof] = sympy.sstr(simple, full_prec=False)
             row[f"{dof}_latex"] = latex(simple)
         rows.append(row)

@@ -65,8 +65,8 @@ class RunState:
 def _baseline_genome(settings: EvolveSettings) -> dict:
     from symgait.cpg import baseline_spec
 
-    spec = baseline_spec()
-    return {dof: spec.formula(dof) for dof in settings.gp.slots}
+    spec = baseline_spec()  # genomes are in units of the task's amplitude (walking.gait_from_formulas)
+    return {dof: spec.formula(dof) / settings.task.amplitude for dof in settings.gp.slots}
 
 
 def load_run(run_dir: Path) -> RunState:

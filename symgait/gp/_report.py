@@ -84,8 +84,15 @@ def _worker_main(requests, conn) -> None:
         conn.send(("done", None))
 
 
+# Not ``python -m symgait.gp._report``: the package imports this module first, and runpy warns.
+_WORKER_COMMAND = ("import sys; from multiprocessing.connection import Connection; "
+                   "from symgait.gp._report import _worker_main; "
+                   "_worker_main(Connection(int(sys.argv[1]), writable=False), "
+                   "Connection(int(sys.argv[2]), readable=False))")
+
+
 class _Worker:
-    """``python -m symgait.gp._report`` talking pickled messages over two pipes.
+    """A ``python -c`` child running ``_worker_main``, talking pickled messages over two pipes.
 
     A plain subprocess rather than ``multiprocessing``: no fork of a threaded caller, and no
     re-import of the caller's ``__main__`` script as ``spawn`` would do.
@@ -95,7 +102,7 @@ class _Worker:
         to_child_r, to_child_w = os.pipe()
         from_child_r, from_child_w = os.pipe()
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "symgait.gp._report", str(to_child_r), str(from_child_w)],
+            [sys.executable, "-c", _WORKER_COMMAND, str(to_child_r), str(from_child_w)],
             pass_fds=(to_child_r, from_child_w), stdin=subprocess.DEVNULL, close_fds=True)
         os.close(to_child_r)
         os.close(from_child_w)

@@ -1,0 +1,143 @@
+"""`symgait evolve` end to end: tiny runs through the CLI, determinism, kill-and-resume, bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from symgait.evolution import EvaluatorOptions, load_run, settings_from_preset, start_run
+
+TINY = ["--population", "4", "--generations", "3", "--duration", "1.5", "--seed", "3"]
+
+
+def symgait(*args, env=None, check=True, timeout=300):
+    proc = subprocess.run([sys.executable, "-m", "symgait.cli", *map(str, args)], capture_output=True,
+                          text=True, env=env, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"symgait {' '.join(map(str, args))} failed ({proc.returncode}):\n{proc.stderr}")
+    return proc
+
+
+@pytest.fixture()
+def runs_env(tmp_path):
+    env = dict(os.environ, SYMGAIT_RUNS=str(tmp_path / "runs"))
+    return env
+
+
+def reproducible_state(run_dir: Path) -> dict:
+    state = json.loads((run_dir / "checkpoint.json").read_text())
+    for h in state["history"]:
+        h.pop("engine_seconds"), h.pop("evaluation_seconds")
+    return state
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("evolve")
+    env = dict(os.environ, SYMGAIT_RUNS=str(root / "runs"))
+    run = root / "runs" / "tiny"
+    symgait("evolve", *TINY, "--workers", "2", "--run-dir", run, "--quiet", env=env)
+    return run, env
+
+
+def test_tiny_evolve_writes_a_complete_run(tiny_run):
+    run, env = tiny_run
+    for name in ("run.json", "checkpoint.json", "history.jsonl", "results.csv", "results.md", "fitness.png",
+                 "functional.png"):
+        assert (run / name).is_file(), name
+    meta = json.loads((run / "run.json").read_text())
+    assert meta["settings"]["seed"] == 3 and meta["settings"]["gp"]["population_size"] == 4
+    assert "fitness" in meta["fitness_formula"]
+    history = [json.loads(line) for line in (run / "history.jsonl").read_text().splitlines()]
+    assert [h["generation"] for h in history] == [0, 1, 2]
+    table = symgait("table", env=env).stdout
+    assert "rank" in table and "knee" in table
+
+
+def test_export_best_after_evolve(tiny_run, tmp_path):
+    run, env = tiny_run
+    out = tmp_path / "c"
+    paths = symgait("export", "--lang", "c", "best", "--out", out, env=env).stdout.split()
+    assert any(p.endswith(".c") for p in paths)
+    assert all(Path(p).is_file() for p in paths)
+
+
+def test_serial_and_two_workers_give_the_same_run(tiny_run, tmp_path):
+    run, _ = tiny_run
+    settings = settings_from_preset("quick", population=4, generations=3, duration=1.5, seed=3)
+    serial = start_run(settings, tmp_path / "serial", options=EvaluatorOptions(workers=0))
+    assert reproducible_state(tmp_path / "serial") == reproducible_state(run)
+    assert serial.engine.generation == 3
+
+
+def test_kill_and_resume_gives_the_uninterrupted_result(tiny_run, tmp_path, runs_env):
+    run, _ = tiny_run
+    killed = tmp_path / "killed"
+    args = [sys.executable, "-m", "symgait.cli", "evolve", *TINY, "--workers", "1", "--run-dir", str(killed),
+            "--quiet"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=runs_env,
+                            start_new_session=True)
+    deadline = time.time() + 240
+    try:
+        while time.time() < deadline:
+            if (killed / "checkpoint.json").is_file():
+                if json.loads((killed / "checkpoint.json").read_text())["generation"] >= 1:
+                    break
+            if proc.poll() is not None:
+                pytest.fail("the run ended before it could be killed")
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)  # the whole group: the CLI and its worker
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert load_run(killed).engine.generation < 3
+    symgait("evolve", "--resume", "--run-dir", killed, "--workers", "2", "--quiet", env=runs_env)
+    assert reproducible_state(killed) == reproducible_state(run)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--preset", "nope"], "unknown preset"),
+    (["--population", "1"], "--population"),
+    (["--resume"], "no runs found"),
+    (["--workers", "-1"], "--workers"),
+    (["--scheduler", "localhost"], "tcp://HOST:PORT"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, message, runs_env):
+    proc = symgait("evolve", *args, env=runs_env, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0]
+
+
+def test_a_foreign_run_directory_is_left_untouched(tmp_path, runs_env):
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    proc = symgait("evolve", *TINY, "--run-dir", foreign, env=runs_env, check=False)
+    assert proc.returncode == 2 and "not empty" in proc.stderr
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+
+
+def test_a_corrupt_checkpoint_is_a_clear_error(tiny_run, tmp_path, runs_env):
+    run, _ = tiny_run
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    for name in ("run.json", "history.jsonl"):
+        (broken / name).write_bytes((run / name).read_bytes())
+    text = (run / "checkpoint.json").read_text()
+    (broken / "checkpoint.json").write_text(text[: len(text) // 2])
+    before = {p.name: p.read_bytes() for p in broken.iterdir()}
+    proc = symgait("evolve", "--resume", "--run-dir", broken, env=runs_env, check=False)
+    assert proc.returncode == 2 and "corrupt" in proc.stderr
+    assert {p.name: p.read_bytes() for p in broken.iterdir()} == before
+    hostile = json.loads(text)
+    hostile["population"][0][0] = ["__import__", "os"]
+    (broken / "checkpoint.json").write_text(json.dumps(hostile))
+    proc = symgait("evolve", "--resume", "--run-dir", broken, env=runs_env, check=False)
+    assert proc.returncode == 2 and "unknown operator" in proc.stderr
