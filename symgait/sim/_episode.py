@@ -103,16 +103,19 @@ def _check_args(duration, settle_time) -> None:
 
 
 def _targets_or_reason(raw, t: float):
-    """(targets, None) or (None, reason) for a controller's output."""
-    try:
-        q = np.asarray(raw, dtype=float)
-    except (TypeError, ValueError) as exc:
-        return None, f"controller returned non-numeric targets at t={t:.3f} s ({exc})"
-    if q.shape != (N_JOINTS,):
-        return None, (f"controller returned targets of shape {q.shape} at t={t:.3f} s; "
-                      f"expected {N_JOINTS} in JOINT_NAMES order")
-    bad = ~np.isfinite(q)
-    if bad.any():
+    """(targets, None) or (None, reason) for a controller's output (the fast path is two checks)."""
+    if type(raw) is np.ndarray and raw.dtype == np.float64 and raw.shape == (N_JOINTS,):
+        q = raw
+    else:
+        try:
+            q = np.asarray(raw, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            return None, f"controller returned non-numeric targets at t={t:.3f} s ({exc})"
+        if q.shape != (N_JOINTS,):
+            return None, (f"controller returned targets of shape {q.shape} at t={t:.3f} s; "
+                          f"expected {N_JOINTS} in JOINT_NAMES order")
+    if not math.isfinite(q.sum()):  # the sum is finite only if every entry is
+        bad = ~np.isfinite(q)
         return None, f"controller returned a non-finite target for {JOINT_NAMES[int(np.argmax(bad))]} at t={t:.3f} s"
     return q, None
 
@@ -171,6 +174,7 @@ class _Episode:
         self.dt = config.time_step
         self.steps_per_control = config.steps_per_control
         self.n_ticks = max(1, int(math.ceil(duration / config.control_period - 1e-9)))
+        self.states = None       # a list: record (positions, velocities, targets) at every control tick
 
     def _initial_posture(self):
         controller = self.controller
@@ -206,7 +210,7 @@ class _Episode:
         fell, fall_time, clamped = False, None, 0
         steps_per_control, dt, control_period = self.steps_per_control, self.dt, config.control_period
         x_min, x_max = terrain.xs[0] + 0.5, terrain.xs[-1] - 0.5
-        controller = self.controller
+        controller, states = self.controller, self.states
         targets = servos.targets
         step, apply = world.step, servos.apply
         impulses, velocities = skeleton.getJointConstraintImpulses, skeleton.getVelocities
@@ -221,12 +225,12 @@ class _Episode:
                 yaw_start = sensors.yaw
             t_log[row] = t
             obs_log[row] = obs
-            extra_log[row] = (sensors.force_total, sensors.sole_centers[0, 0], sensors.sole_centers[1, 0])
+            extra_log[row] = (sensors.force_total, sensors.sole_centers[0][0], sensors.sole_centers[1][0])
             target_log[row] = targets
             row += 1
             if invalid is not None:
                 break
-            invalid = self._blown_up(skeleton, sensors, terrain, x_min, x_max)
+            invalid = self._blown_up(sensors, terrain, x_min, x_max)
             if invalid is not None:
                 break
             if sensors.tilt > config.fall_tilt or obs[_COM_X + 2] < config.fall_height:
@@ -242,11 +246,13 @@ class _Episode:
             q, invalid = _targets_or_reason(raw, t)
             if q is None:
                 break
-            targets = np.clip(q, LOWER, UPPER)
-            if (targets != q).any():
+            targets = np.minimum(np.maximum(q, LOWER), UPPER)
+            if not np.array_equal(targets, q):
                 clamped += 1
             servos.set_targets(targets)
             target_log[row - 1] = targets
+            if states is not None:  # the benchmark replays these on a bare world
+                states.append((skeleton.getPositions(), skeleton.getVelocities(), targets))
             for _ in range(steps_per_control):
                 apply()
                 step()
@@ -262,16 +268,17 @@ class _Episode:
                             model.mass)
 
     @staticmethod
-    def _blown_up(skeleton, sensors, terrain, x_min, x_max):
-        positions = skeleton.getPositions()
-        speeds = skeleton.getVelocities()
-        if not (np.isfinite(positions).all() and np.isfinite(speeds).all()):
-            return "state blew up: non-finite positions or velocities"
-        if np.abs(speeds).max() > MAX_SPEED:
-            return f"state blew up: a speed above {MAX_SPEED:g} rad/s or m/s"
+    def _blown_up(sensors, terrain, x_min, x_max):
+        top_speed = sensors.top_speed
+        if not (top_speed < MAX_SPEED and math.isfinite(sensors.state_sum)):
+            if not math.isfinite(top_speed):
+                return "state blew up: non-finite velocities"
+            if top_speed >= MAX_SPEED:
+                return f"state blew up: a speed above {MAX_SPEED:g} rad/s or m/s"
+            return "state blew up: non-finite positions"
         x, y, z = sensors.torso_position
-        if not (x_min < x < x_max and abs(y) < _WORLD_HALF_WIDTH
-                and -0.5 < z - float(terrain.height(x)) < 3.0):
+        if not (x_min < x < x_max and -_WORLD_HALF_WIDTH < y < _WORLD_HALF_WIDTH
+                and -0.5 < z - terrain.height_at(x) < 3.0):
             return f"robot left the world (torso at x={x:.2f}, y={y:.2f}, z={z:.2f} m)"
         return None
 

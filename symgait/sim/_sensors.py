@@ -13,6 +13,9 @@ Units and frames are those documented in ``symgait.sensors``. Modelling choices 
   offset from the CoM in the heading (torso yaw) frame, 0 without contact;
 * heights (``com_z``, clearances) are vertical distances above the terrain at the same x, so they hold
   on slopes and courses; a clearance is the lowest of the sole's four corners.
+
+``read`` runs at every control tick, so the per-foot and per-contact work is plain float
+arithmetic: with a handful of contacts it is cheaper than numpy on 3-vectors.
 """
 
 from __future__ import annotations
@@ -32,49 +35,59 @@ GRAVITY = 9.81
 _XY_MARGIN = 0.005
 _Z_MARGIN = 0.008
 
-_I = {name: sensor_index(name) for name in
-      ("roll", "pitch", "gyro_x", "acc_x", "load_l", "load_r", "fsr_l_fl", "fsr_r_fl", "cop_x", "com_x",
-       "clear_l", "clear_r")}
+_ROLL, _GYRO, _ACC = sensor_index("roll"), sensor_index("gyro_x"), sensor_index("acc_x")
+_LOAD, _FSR = sensor_index("load_l"), sensor_index("fsr_l_fl")   # load_l, load_r, then 2 x 4 corners
+_COP, _COM, _CLEAR = sensor_index("cop_x"), sensor_index("com_x"), sensor_index("clear_l")
 _Q0 = sensor_index("q_" + JOINT_NAMES[0])  # joint angles are the last 20 entries
 
 
 def neutral_observation() -> np.ndarray:
     """An observation of the robot standing still on both feet (used for the posture at t = 0)."""
     obs = np.zeros(N_SENSORS)
-    obs[_I["acc_x"] + 2] = GRAVITY
-    obs[_I["load_l"]] = obs[_I["load_r"]] = 0.5
-    obs[_I["fsr_l_fl"]:_I["fsr_l_fl"] + 4] = 0.125
-    obs[_I["fsr_r_fl"]:_I["fsr_r_fl"] + 4] = 0.125
-    obs[_I["com_x"] + 2] = 0.2
+    obs[_ACC + 2] = GRAVITY
+    obs[_LOAD] = obs[_LOAD + 1] = 0.5
+    obs[_FSR:_FSR + 8] = 0.125
+    obs[_COM + 2] = 0.2
     return obs
+
+
+class _Foot:
+    """A sole in its link frame, as floats: centre, half sizes with margin, bottom, corners."""
+
+    def __init__(self, sole):
+        self.cx, self.cy = (float(v) for v in sole.center)
+        self.hx, self.hy = (float(v) for v in sole.half)
+        self.reach_x, self.reach_y = self.hx + _XY_MARGIN, self.hy + _XY_MARGIN
+        self.z = float(sole.z)
+        self.corners = [tuple(float(v) for v in c) for c in sole.corners]
 
 
 class Sensors:
     """Reads one observation from a world; keeps the state the accelerometer and metrics need."""
 
     def __init__(self, model, world, terrain, *, control_period: float):
-        self._model = model
         self._skeleton = model.skeleton
         self._world = world
-        self._terrain = terrain
+        self._height = terrain.height_at
         self._torso = model.torso
         self._feet = (model.feet["l"], model.feet["r"])
-        self._soles = (model.soles["l"], model.soles["r"])
-        self._period = control_period
-        self._weight = model.mass * GRAVITY
+        self._soles = (_Foot(model.soles["l"]), _Foot(model.soles["r"]))
+        self._dofs = model.dof_of_joint
+        self._rate = 1.0 / control_period
+        self._inv_weight = 1.0 / (model.mass * GRAVITY)
         self._gravity = np.array([0.0, 0.0, -GRAVITY])
-        self._v_imu = None
+        self._v_imu = np.zeros(3)
         self.com_start = np.zeros(3)
         # Latest values the episode runner and the tests read besides the observation.
         self.com = np.zeros(3)
         self.yaw = 0.0
         self.tilt = 0.0
-        self.torso_position = np.zeros(3)
-        self.sole_centers = np.zeros((2, 3))
+        self.torso_position = (0.0, 0.0, 0.0)
+        self.sole_centers = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         self.force_total = 0.0
-        self.contact_points = np.zeros((0, 3))
-        self.contact_forces = np.zeros(0)
-        self.contact_foot = np.zeros(0, dtype=int)  # 0 left, 1 right, -1 another body
+        self.state_sum = 0.0
+        self.top_speed = 0.0
+        self.contacts = []  # (point, normal force, foot: 0 left, 1 right, -1 another body)
 
     def start(self) -> None:
         """Call once the robot is placed: the start CoM and the accelerometer's reference velocity."""
@@ -83,88 +96,99 @@ class Sensors:
 
     def read(self, obs: np.ndarray) -> np.ndarray:
         """Fill ``obs`` (length N_SENSORS) from the current world state and return it."""
-        skeleton, torso, terrain = self._skeleton, self._torso, self._terrain
-        pose = torso.getWorldTransform().matrix()
-        R = pose[:3, :3]
-        self.torso_position = pose[:3, 3]
+        skeleton, torso = self._skeleton, self._torso
+        # getTransform() (world by default) is 3x cheaper than getWorldTransform() in dartpy.
+        pose = torso.getTransform().matrix()
+        Rt = pose[:3, :3].T
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = pose[:3, :3].tolist()
+        self.torso_position = tuple(pose[:3, 3].tolist())
         # ZYX Euler angles (yaw, pitch, roll) of the torso.
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
-        roll = math.atan2(R[2, 1], R[2, 2])
+        yaw = math.atan2(r10, r00)
+        obs[_ROLL] = math.atan2(r21, r22)
+        obs[_ROLL + 1] = math.asin(max(-1.0, min(1.0, -r20)))
         self.yaw = yaw
-        self.tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
-        obs[_I["roll"]] = roll
-        obs[_I["pitch"]] = pitch
-        g = _I["gyro_x"]
-        obs[g:g + 3] = R.T @ torso.getAngularVelocity()
-        v_imu = np.array(torso.getLinearVelocity(ACCELEROMETER_OFFSET))
-        accel = (v_imu - self._v_imu) / self._period
+        self.tilt = math.acos(max(-1.0, min(1.0, r22)))
+        obs[_GYRO:_GYRO + 3] = Rt @ torso.getAngularVelocity()
+        v_imu = torso.getLinearVelocity(ACCELEROMETER_OFFSET)
+        obs[_ACC:_ACC + 3] = Rt @ ((v_imu - self._v_imu) * self._rate - self._gravity)
         self._v_imu = v_imu
-        a = _I["acc_x"]
-        obs[a:a + 3] = R.T @ (accel - self._gravity)
 
-        com = np.array(skeleton.getCOM())
+        com = skeleton.getCOM()
         self.com = com
-        self._read_contacts(obs, com, yaw)
-        c = _I["com_x"]
-        obs[c] = com[0] - self.com_start[0]
-        obs[c + 1] = com[1] - self.com_start[1]
-        obs[c + 2] = com[2] - float(terrain.height(com[0]))
-        obs[_Q0:] = skeleton.getPositions()[self._model.dof_of_joint]
+        cx, cy, cz = com.tolist()
+        self._read_feet(obs, cx, cy, yaw)
+        obs[_COM] = cx - self.com_start[0]
+        obs[_COM + 1] = cy - self.com_start[1]
+        obs[_COM + 2] = cz - self._height(cx)
+        positions = skeleton.getPositions()
+        obs[_Q0:] = positions[self._dofs]
+        # For the episode's blow-up check: the sum is finite only if every entry is.
+        velocities = skeleton.getVelocities()
+        self.state_sum = float(positions.sum())
+        self.top_speed = max(float(velocities.max()), -float(velocities.min()))
         return obs
 
-    def _read_contacts(self, obs, com, yaw) -> None:
-        feet_poses = [foot.getWorldTransform().matrix() for foot in self._feet]
-        # Clearance: lowest sole corner above the terrain beneath it.
-        for k, (pose, sole) in enumerate(zip(feet_poses, self._soles)):
-            corners = sole.corners @ pose[:3, :3].T + pose[:3, 3]
-            obs[_I["clear_l"] + k] = float(np.min(corners[:, 2] - self._terrain.height(corners[:, 0])))
-            self.sole_centers[k] = corners.mean(axis=0)
+    def _read_feet(self, obs, com_x, com_y, yaw) -> None:
+        height = self._height
+        frames = []
+        for k, (foot, sole) in enumerate(zip(self._feet, self._soles)):
+            (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = foot.getTransform().matrix().tolist()
+            frames.append((r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz))
+            # Clearance: lowest sole corner above the terrain beneath it.
+            lowest = math.inf
+            for x, y, z in sole.corners:
+                wx = ox + r00 * x + r01 * y + r02 * z
+                lowest = min(lowest, oz + r20 * x + r21 * y + r22 * z - height(wx))
+            obs[_CLEAR + k] = lowest
+            x, y, z = sole.cx, sole.cy, sole.z
+            self.sole_centers[k] = (ox + r00 * x + r01 * y + r02 * z, oy + r10 * x + r11 * y + r12 * z,
+                                    oz + r20 * x + r21 * y + r22 * z)
 
-        contacts = self._world.getLastCollisionResult().getContacts()
-        load0, fsr = _I["load_l"], (_I["fsr_l_fl"], _I["fsr_r_fl"])
-        obs[load0] = obs[load0 + 1] = 0.0
-        obs[fsr[0]:fsr[0] + 4] = 0.0
-        obs[fsr[1]:fsr[1] + 4] = 0.0
-        if not contacts:
-            self.force_total = 0.0
-            self.contact_points = np.zeros((0, 3))
-            self.contact_forces = np.zeros(0)
-            self.contact_foot = np.zeros(0, dtype=int)
-            obs[_I["cop_x"]] = obs[_I["cop_x"] + 1] = 0.0
-            return
-        points = np.array([c.point for c in contacts])
-        normals = np.array([c.normal for c in contacts])
-        forces = np.array([c.force for c in contacts])
-        fn = np.abs(np.einsum("ij,ij->i", forces, normals))
-        foot = np.full(len(fn), -1)
-        weight = self._weight
-        for k, (pose, sole) in enumerate(zip(feet_poses, self._soles)):
-            local = (points - pose[:3, 3]) @ pose[:3, :3]
-            rel = local[:, :2] - sole.center
-            inside = ((np.abs(rel[:, 0]) <= sole.half[0] + _XY_MARGIN)
-                      & (np.abs(rel[:, 1]) <= sole.half[1] + _XY_MARGIN)
-                      & (np.abs(local[:, 2] - sole.z) <= _Z_MARGIN) & (foot < 0))
-            foot[inside] = k
-            if not inside.any():
-                continue
-            f = fn[inside]
-            u = np.clip(0.5 + rel[inside, 0] / (2 * sole.half[0]), 0.0, 1.0)  # 1 at the front edge
-            v = np.clip(0.5 + rel[inside, 1] / (2 * sole.half[1]), 0.0, 1.0)  # 1 at the left edge
-            obs[load0 + k] = f.sum() / weight
-            i = fsr[k]
-            obs[i] = (f * u * v).sum() / weight            # front left
-            obs[i + 1] = (f * u * (1 - v)).sum() / weight  # front right
-            obs[i + 2] = (f * (1 - u) * v).sum() / weight  # rear left
-            obs[i + 3] = (f * (1 - u) * (1 - v)).sum() / weight  # rear right
-        total = fn.sum()
-        self.force_total = float(total)
-        self.contact_points, self.contact_forces, self.contact_foot = points, fn, foot
+        # Per foot: moments F = sum f, B = sum f u, C = sum f v, A = sum f u v of the normal forces,
+        # u = 1 at the front edge and v = 1 at the left edge (bilinear corner weights).
+        moments = [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]
+        total = sx = sy = 0.0
+        contacts = []
+        for contact in self._world.getLastCollisionResult().getContacts():
+            px, py, pz = contact.point.tolist()
+            nx, ny, nz = contact.normal.tolist()
+            fx, fy, fz = contact.force.tolist()
+            fn = abs(fx * nx + fy * ny + fz * nz)
+            total += fn
+            sx += fn * px
+            sy += fn * py
+            owner = -1
+            for k, sole in enumerate(self._soles):
+                r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz = frames[k]
+                dx, dy, dz = px - ox, py - oy, pz - oz
+                lx = r00 * dx + r10 * dy + r20 * dz - sole.cx
+                ly = r01 * dx + r11 * dy + r21 * dz - sole.cy
+                lz = r02 * dx + r12 * dy + r22 * dz
+                if abs(lx) <= sole.reach_x and abs(ly) <= sole.reach_y and abs(lz - sole.z) <= _Z_MARGIN:
+                    u = min(1.0, max(0.0, 0.5 + lx / (2.0 * sole.hx)))
+                    v = min(1.0, max(0.0, 0.5 + ly / (2.0 * sole.hy)))
+                    m = moments[k]
+                    m[0] += fn
+                    m[1] += fn * u
+                    m[2] += fn * v
+                    m[3] += fn * u * v
+                    owner = k
+                    break
+            contacts.append(((px, py, pz), fn, owner))
+        self.contacts = contacts
+        self.force_total = total
+        s = self._inv_weight
+        for k, (f, b, c, a) in enumerate(moments):
+            obs[_LOAD + k] = f * s
+            i = _FSR + 4 * k
+            obs[i] = a * s                  # front left
+            obs[i + 1] = (b - a) * s        # front right
+            obs[i + 2] = (c - a) * s        # rear left
+            obs[i + 3] = (f - b - c + a) * s  # rear right
         if total > 1e-9:
-            cop = fn @ points / total
-            dx, dy = cop[0] - com[0], cop[1] - com[1]
-            cy, sy = math.cos(yaw), math.sin(yaw)
-            obs[_I["cop_x"]] = cy * dx + sy * dy
-            obs[_I["cop_x"] + 1] = -sy * dx + cy * dy
+            dx, dy = sx / total - com_x, sy / total - com_y
+            cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+            obs[_COP] = cos_yaw * dx + sin_yaw * dy
+            obs[_COP + 1] = -sin_yaw * dx + cos_yaw * dy
         else:
-            obs[_I["cop_x"]] = obs[_I["cop_x"] + 1] = 0.0
+            obs[_COP] = obs[_COP + 1] = 0.0

@@ -28,7 +28,6 @@ class Servos:
         self._kp[model.dof_of_joint] = kp
         self._vmax = float(velocity_limit)
         self._targets = np.zeros(n)
-        self._command = np.zeros(n)
         self._error = np.zeros(n)
 
     def set_targets(self, q20: np.ndarray) -> None:
@@ -44,8 +43,10 @@ class Servos:
         error = self._error
         np.subtract(self._targets, self._skeleton.getPositions(), out=error)
         np.multiply(error, self._kp, out=error)
-        np.clip(error, -self._vmax, self._vmax, out=self._command)
-        self._skeleton.setCommands(self._command)
+        # minimum/maximum: np.clip's Python wrapper costs more than the arithmetic here.
+        np.minimum(error, self._vmax, out=error)
+        np.maximum(error, -self._vmax, out=error)
+        self._skeleton.setCommands(error)
 
 
 def clamp_targets(q20: np.ndarray) -> np.ndarray:

@@ -9,6 +9,7 @@ robot starts; +x is forward (and uphill for a positive slope).
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -121,9 +122,26 @@ class Terrain:
     xs: np.ndarray
     zs: np.ndarray
 
+    def __post_init__(self):
+        # Plain-float copies for height_at, which runs at every control tick.
+        object.__setattr__(self, "_x", [float(v) for v in self.xs])
+        object.__setattr__(self, "_z", [float(v) for v in self.zs])
+        object.__setattr__(self, "_grade", [(z1 - z0) / (x1 - x0) for x0, x1, z0, z1
+                                            in zip(self._x, self._x[1:], self._z, self._z[1:])])
+
     def height(self, x):
-        """Ground height beneath x (scalar or array; beyond the ends the end slopes continue)."""
+        """Ground height beneath x (array or scalar); beyond the ends, the end heights."""
         return np.interp(x, self.xs, self.zs)
+
+    def height_at(self, x: float) -> float:
+        """``height`` for one float, without numpy (the sensors call it at every control tick)."""
+        xs = self._x
+        if x <= xs[0]:
+            return self._z[0]
+        if x >= xs[-1]:
+            return self._z[-1]
+        i = bisect_right(xs, x) - 1
+        return self._z[i] + (x - xs[i]) * self._grade[i]
 
     def slope_at(self, x: float) -> float:
         """Slope angle (rad) of the segment under x (the later one at a breakpoint)."""
