@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import resource
 import signal
 import time
 
@@ -35,6 +36,7 @@ def square_or_sigkill(x):
 
 def square_or_segfault(x):
     if x < 0:
+        resource.setrlimit(resource.RLIMIT_CORE, (0, 0))  # no core file in the test's directory
         ctypes.string_at(0)  # reads address 0: SIGSEGV in the worker
     return x * x
 

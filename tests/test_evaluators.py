@@ -17,7 +17,9 @@ sys.path.insert(0, str(Path(__file__).parent))  # spawned workers re-import _eva
 import _eval_funcs as funcs  # noqa: E402
 
 from symgait.evaluation import (DaskEvaluator, EvalFailure, Evaluator, EvaluatorError,  # noqa: E402
-                                ProcessPoolEvaluator, SerialEvaluator, make_evaluator)
+                                ProcessPoolEvaluator, SerialEvaluator, default_workers,
+                                make_evaluator)
+from symgait.evaluation.bench import bench_pool  # noqa: E402
 
 ITEMS = [3, -1, 4, 1, -5, 9, 2, 6]
 EXPECTED = [x * x for x in ITEMS]
@@ -250,7 +252,8 @@ def test_make_evaluator_picks_the_backend():
         assert isinstance(evaluator, ProcessPoolEvaluator)
         assert (evaluator.workers, evaluator.timeout) == (1, 5.0)
     with make_evaluator() as evaluator:
-        assert evaluator.workers == (os.cpu_count() or 1)
+        assert isinstance(evaluator, ProcessPoolEvaluator)
+        assert evaluator.workers == default_workers() == len(os.sched_getaffinity(0))
 
 
 def test_dask_local_cluster_matches_the_other_backends():
@@ -265,3 +268,25 @@ def test_dask_local_cluster_matches_the_other_backends():
         assert evaluator.map(funcs.square, []) == []
         # a tuple whose first element is callable is an item, not a Dask task
         assert evaluator.map(funcs.identity, [(funcs.square, 2)]) == [(funcs.square, 2)]
+        assert evaluator.map(funcs.unpicklable_result, [1])[0].reason.startswith(
+            "result could not be pickled")
+        # Dask retries a crashing task on 3 more workers before it gives up: one such item is enough
+        crashed = evaluator.map(funcs.square_or_exit, [3, -1, 4, 1])
+        assert crashed[0] == 9 and crashed[2:] == [16, 1]
+        assert crashed[1].reason.startswith("worker crashed (Dask KilledWorker"), crashed[1]
+        assert evaluator.map(funcs.square, ITEMS) == EXPECTED
+
+
+def test_dask_timeout_costs_only_the_hung_items():
+    pytest.importorskip("distributed", reason="the dask extra is not installed (pip install symgait[dask])")
+    with DaskEvaluator(local_workers=2, timeout=0.5) as evaluator:
+        results = evaluator.map(funcs.square_or_hang, [3, -1, 4])
+        assert results[0] == 9 and results[2] == 16
+        assert results[1].reason.startswith("timed out")
+        assert evaluator.map(funcs.square, ITEMS) == EXPECTED  # the hung worker was restarted
+
+
+def test_bench_pool_reports_its_numbers():
+    numbers = bench_pool(seconds_per_item=0.02, items=2, repeats=1, overhead_items=5)
+    assert numbers["speedup_2_workers"] > 0 and numbers["spawn_startup_s"] > 0
+    assert numbers["overhead_ms_per_item"] > 0 and numbers["overhead_ms_per_item_chunk8"] > 0

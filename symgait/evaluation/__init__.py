@@ -9,11 +9,11 @@ run's settings. This package knows nothing of what is evaluated.
 """
 
 from symgait.evaluation._base import (EvalFailure, Evaluator, EvaluatorError, SerialEvaluator,
-                                      describe_exception)
+                                      default_workers, describe_exception)
 from symgait.evaluation._dask import DaskEvaluator, DaskNotInstalledError
 from symgait.evaluation._factory import check_scheduler_address, make_evaluator
 from symgait.evaluation._pool import ProcessPoolEvaluator
 
 __all__ = ["EvalFailure", "Evaluator", "EvaluatorError", "SerialEvaluator", "ProcessPoolEvaluator",
            "DaskEvaluator", "DaskNotInstalledError", "make_evaluator", "check_scheduler_address",
-           "describe_exception"]
+           "describe_exception", "default_workers"]

@@ -15,7 +15,8 @@ import traceback
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Protocol, runtime_checkable
 
-__all__ = ["EvalFailure", "Evaluator", "EvaluatorError", "SerialEvaluator", "describe_exception"]
+__all__ = ["EvalFailure", "Evaluator", "EvaluatorError", "SerialEvaluator", "describe_exception",
+           "default_workers"]
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 MAX_REASON_CHARS = 1000  # a reason is stored with every failed individual: keep it a line, not a dump
@@ -45,6 +46,13 @@ class Evaluator(Protocol):
     def __enter__(self): ...
 
     def __exit__(self, *exc_info) -> None: ...
+
+
+def default_workers() -> int:
+    """One worker per core this process may run on (CPU affinity honoured where the OS has it)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
 
 
 def _truncate(text: str) -> str:

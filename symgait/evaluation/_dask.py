@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import pickle
 from functools import partial
 from typing import Any, Callable, Iterable
 
 from symgait.evaluation._base import (EvalFailure, EvaluatorBase, EvaluatorError, check_timeout,
-                                      describe_exception)
+                                      default_workers, describe_exception)
 
 __all__ = ["DaskEvaluator", "DaskNotInstalledError"]
 
@@ -32,25 +31,35 @@ class DaskNotInstalledError(EvaluatorError):
     """The Dask backend was asked for but dask.distributed is not importable."""
 
 
-def _call_pickled(fn: Callable[[Any], Any], payload: bytes):
-    """Run on a Dask worker: unpickle one item and call fn on it, exceptions as EvalFailure."""
+def _call_pickled(fn: Callable[[Any], Any], payload: bytes) -> bytes:
+    """Run on a Dask worker: unpickle one item, call fn, return the pickled result or EvalFailure.
+
+    The result goes back pickled with the standard pickler (not Dask's cloudpickle), so what
+    can be returned is the same as with the process pool.
+    """
     try:
         item = pickle.loads(payload)
     except Exception as exc:
-        return EvalFailure(f"item could not be unpickled in the worker: {describe_exception(exc)}")
+        result = EvalFailure(f"item could not be unpickled in the worker: {describe_exception(exc)}")
+    else:
+        try:
+            result = fn(item)
+        except (Exception, SystemExit) as exc:
+            result = EvalFailure(describe_exception(exc))
     try:
-        return fn(item)
-    except (Exception, SystemExit) as exc:
-        return EvalFailure(describe_exception(exc))
+        return pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:
+        return pickle.dumps(EvalFailure(f"result could not be pickled: {describe_exception(exc)}"))
 
 
 def _import_distributed():
     try:
+        import dask
         import distributed
     except ImportError as exc:
         raise DaskNotInstalledError(f"the Dask backend needs dask.distributed ({exc}); install it with "
                                     "`pip install symgait[dask]`") from None
-    return distributed
+    return dask, distributed
 
 
 class DaskEvaluator(EvaluatorBase):
@@ -70,20 +79,25 @@ class DaskEvaluator(EvaluatorBase):
         if scheduler is not None:
             check_scheduler_address(scheduler)
         if local_workers is None and scheduler is None:
-            local_workers = os.cpu_count() or 1
+            local_workers = default_workers()
         if local_workers is not None and (isinstance(local_workers, bool)
                                           or not isinstance(local_workers, int) or local_workers < 1):
             raise EvaluatorError(f"local_workers must be a positive integer (got {local_workers!r})")
         self.timeout = check_timeout(timeout)
-        distributed = _import_distributed()
+        dask, distributed = _import_distributed()
         self._distributed = distributed
         self._cluster = None
         if local_workers is not None:
-            self._cluster = distributed.LocalCluster(
-                n_workers=local_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None, worker_dashboard_address=None, silence_logs=logging.ERROR)
+            # saturation 1.0: a worker holds only the task it runs, so a crash is charged to
+            # that task alone (Dask's default 1.1 queues a second one that the crash takes along)
+            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=local_workers, threads_per_worker=1, processes=True,
+                    host="127.0.0.1", dashboard_address=None, worker_dashboard_address=None,
+                    silence_logs=logging.ERROR)
         try:
-            self._client = distributed.Client(self._cluster or scheduler, timeout=CONNECT_TIMEOUT)
+            address = self._cluster if self._cluster is not None else scheduler
+            self._client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
             if self._cluster is not None:
                 self._cluster.close()
@@ -119,38 +133,46 @@ class DaskEvaluator(EvaluatorBase):
         if not payloads:
             return results
         futures = self._client.map(partial(_call_pickled, fn), payloads, pure=False)
+        budget = None
+        if self.timeout is not None:
+            budget = self.timeout * math.ceil(len(futures) / max(1, self.workers))
+        done: dict = {}  # key -> ("finished", pickled result) or ("error", exception)
         try:
-            budget = None
-            if self.timeout is not None:
-                budget = self.timeout * math.ceil(len(futures) / max(1, self.workers))
+            # fetch each result as soon as it is ready: a result left in a worker's memory is
+            # lost (and recomputed) if that worker is later killed by another item's crash
+            completed = self._distributed.as_completed(futures, with_results=True,
+                                                        raise_errors=False, timeout=budget)
             try:
-                self._distributed.wait(futures, timeout=budget)
+                for future, value in completed:
+                    if future.status == "error":
+                        done[future.key] = ("error", value[1])
+                    elif isinstance(value, bytes):
+                        done[future.key] = ("finished", value)
             except TimeoutError:
                 pass
-            finished = [f for f in futures if f.status == "finished"]
-            values = iter(self._client.gather(finished)) if finished else iter(())
-            timed_out = False
-            for index, future in zip(slots, futures):
-                if future.status == "finished":
-                    results[index] = next(values)
-                elif future.status == "error":
-                    results[index] = self._failure(future.exception())
-                elif budget is not None:
-                    timed_out = True
-                    results[index] = EvalFailure(
-                        f"timed out: not done within the map's budget of {budget:g} s "
-                        f"(timeout {self.timeout:g} s x ceil(items / threads))")
-                else:
-                    results[index] = EvalFailure(f"Dask task ended as {future.status!r}")
         finally:
             self._client.cancel([f for f in futures if not f.done()])
+        timed_out = False
+        for index, future in zip(slots, futures):
+            status, value = done.get(future.key, (None, None))
+            if status == "finished":
+                results[index] = pickle.loads(value)
+            elif status == "error":
+                results[index] = self._failure(value)
+            elif budget is not None:
+                timed_out = True
+                results[index] = EvalFailure(
+                    f"timed out: not done within the map's budget of {budget:g} s "
+                    f"(timeout {self.timeout:g} s x ceil(items / threads))")
+            else:
+                results[index] = EvalFailure(f"Dask task ended as {future.status!r}")
         if timed_out and self._cluster is not None:
             self._client.restart(wait_for_workers=True)
         return results
 
     def _failure(self, exc: BaseException) -> EvalFailure:
-        if isinstance(exc, self._distributed.KilledWorker):
-            return EvalFailure(f"worker crashed (Dask KilledWorker: {exc})")
+        if isinstance(exc, self._distributed.KilledWorker):  # its message is a paragraph
+            return EvalFailure("worker crashed (Dask KilledWorker: every worker that ran it died)")
         return EvalFailure(describe_exception(exc))
 
     def close(self) -> None:

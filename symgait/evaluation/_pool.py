@@ -25,7 +25,7 @@ from multiprocessing.connection import wait
 from typing import Any, Callable, Iterable
 
 from symgait.evaluation._base import (EvalFailure, EvaluatorBase, EvaluatorError, check_timeout,
-                                      describe_exception, timeout_reason)
+                                      default_workers, describe_exception, timeout_reason)
 
 __all__ = ["ProcessPoolEvaluator"]
 
@@ -159,7 +159,7 @@ class ProcessPoolEvaluator(EvaluatorBase):
                  initializer: Callable[..., Any] | None = None, initargs: tuple = (),
                  chunksize: int = 1):
         if workers is None:
-            workers = os.cpu_count() or 1
+            workers = default_workers()
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise EvaluatorError(f"workers must be a positive integer (got {workers!r}); "
                                  "use SerialEvaluator to evaluate in this process")
