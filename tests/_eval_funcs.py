@@ -6,7 +6,9 @@ import ctypes
 import os
 import resource
 import signal
+import sys
 import time
+import types
 
 _CACHE: dict = {}
 _INITIALIZED: list = []
@@ -71,3 +73,11 @@ def unpicklable_result(_):
 
 def identity(x):
     return x
+
+
+def result_only_the_worker_can_unpickle(_):
+    """An instance of a class made in the worker: the parent cannot unpickle it."""
+    module = types.ModuleType("_worker_only_module")
+    module.Thing = type("Thing", (), {"__module__": module.__name__})
+    sys.modules[module.__name__] = module
+    return module.Thing()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -125,6 +126,9 @@ def test_serial_timeout_and_crash_free_failures():
 def test_unpicklable_results_and_items_fail_alone(pool):
     results = pool.map(funcs.unpicklable_result, [1])
     assert results[0].reason.startswith("result could not be pickled")
+    results = pool.map(funcs.result_only_the_worker_can_unpickle, [1, 2])
+    assert all(r.reason.startswith("result could not be unpickled: raised ModuleNotFoundError")
+               for r in results), results
     results = pool.map(funcs.square, [2, lambda: 1, 3])
     assert results[0] == 4 and results[2] == 9
     assert results[1].reason.startswith("item could not be pickled")
@@ -167,21 +171,23 @@ def test_close_leaves_no_live_child_processes():
         evaluator.map(funcs.square, [1])
 
 
-def test_close_kills_a_busy_worker():
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def test_an_interrupted_map_replaces_its_busy_workers():
     before = _children()
     evaluator = ProcessPoolEvaluator(1, timeout=30.0)
     pids = evaluator.worker_pids()
-    with pytest.raises(KeyboardInterrupt):
-        # interrupt the parent mid-map, as Ctrl-C would; the busy worker must not survive close()
-        import signal
-        signal.signal(signal.SIGALRM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    previous = signal.signal(signal.SIGALRM, _interrupt)  # Ctrl-C in the parent, mid-map
+    try:
         signal.setitimer(signal.ITIMER_REAL, 0.5)
-        try:
+        with pytest.raises(KeyboardInterrupt):
             evaluator.map(funcs.square_or_hang, [-1])
-        finally:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, signal.SIG_DFL)
-    assert _wait_gone(pids, within=0.0) == []  # map replaced the interrupted worker
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert _wait_gone(pids, within=0.0) == []  # the interrupted worker is gone, not left hanging
     assert evaluator.map(funcs.square, [5]) == [25]
     evaluator.close()
     assert _children() <= before

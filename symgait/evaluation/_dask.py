@@ -156,7 +156,11 @@ class DaskEvaluator(EvaluatorBase):
         for index, future in zip(slots, futures):
             status, value = done.get(future.key, (None, None))
             if status == "finished":
-                results[index] = pickle.loads(value)
+                try:
+                    results[index] = pickle.loads(value)
+                except Exception as exc:  # e.g. a class that exists only on the workers
+                    results[index] = EvalFailure(
+                        f"result could not be unpickled: {describe_exception(exc)}")
             elif status == "error":
                 results[index] = self._failure(value)
             elif budget is not None:

@@ -276,13 +276,16 @@ class ProcessPoolEvaluator(EvaluatorBase):
     def _dispatch(self, slot: int, fn_bytes: bytes, payloads: dict, queue: deque) -> bool:
         worker = self._pool[slot]
         chunk = [queue.popleft() for _ in range(min(self.chunksize, len(queue)))]
+        # busy before the send: a send cut short (Ctrl-C between two writes) leaves a half message
+        # in the pipe, and a busy worker is replaced when map is abandoned
+        worker.chunk.extend(chunk)
         try:
             worker.conn.send((fn_bytes, [payloads[index] for index in chunk]))
         except (OSError, EOFError):  # it died while idle: not the items' fault, so send them again
+            worker.chunk.clear()
             queue.extendleft(reversed(chunk))
             self._replace(slot)
             return False
-        worker.chunk.extend(chunk)
         worker.deadline = None if self.timeout is None else time.monotonic() + self.timeout
         return True
 
@@ -292,9 +295,13 @@ class ProcessPoolEvaluator(EvaluatorBase):
             try:
                 if not worker.conn.poll():
                     return True
-                kind, value = worker.conn.recv()
+                data = worker.conn.recv_bytes()
             except (EOFError, OSError):
                 return False
+            try:
+                kind, value = pickle.loads(data)
+            except Exception as exc:  # only a result can fail here, e.g. a class the parent lacks
+                kind, value = "fail", f"result could not be unpickled: {describe_exception(exc)}"
             if kind == "ready":
                 worker.ready, worker.deadline = True, None
             elif kind == "setup_error":
