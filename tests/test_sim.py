@@ -1,0 +1,311 @@
+"""The simulation: standing on flat ground and slopes, the course, sensors, determinism, robustness."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import sympy
+
+from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
+from symgait.robot import JOINT_NAMES, LOWER, N_JOINTS, UPPER, joint_index
+from symgait.sensors import N_SENSORS, SENSOR_NAMES
+from symgait.sim import (COURSES, ConfigError, Simulation, WorldConfig, run_episode, terrain_of)
+from symgait.sim.bench import StandingController, bench_sim
+
+WEIGHT = 2.925325 * 9.81
+CROUCH = {"hip_pitch": -0.4, "knee": 0.8, "ankle_pitch": -0.4}
+
+
+def crouch_controller():
+    return FormulaController(GaitSpec(formulas={}, posture=CROUCH))
+
+
+def sway_controller():
+    """A small lateral sway: moves every leg joint's servo, never lifts a foot."""
+    phi = INPUT_SYMBOLS[0]
+    return FormulaController(GaitSpec(formulas={"hip_roll": 0.05 * sympy.sin(phi),
+                                                "ankle_roll": -0.05 * sympy.sin(phi)},
+                                      posture=CROUCH, stride_duration=1.0, stand_time=0.2,
+                                      ramp_strides=0.5))
+
+
+def _cross(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def _hull(points):
+    """Convex hull (counter-clockwise) of 2-D points, monotone chain."""
+    pts = sorted(set(map(tuple, np.round(points, 12))))
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and _cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
+                out.pop()
+            out.append(p)
+        return out[:-1]
+    return np.array(half(pts) + half(list(reversed(pts))))
+
+
+def _margin(point, hull):
+    """Signed distance from point to the nearest edge of a counter-clockwise hull (> 0 inside)."""
+    n = len(hull)
+    return min(_cross(hull[(i + 1) % n] - hull[i], point - hull[i]) / np.linalg.norm(hull[(i + 1) % n] - hull[i])
+               for i in range(n))
+
+
+@pytest.fixture(scope="module", params=[0.0, 5.0, -5.0], ids=["flat", "up5", "down5"])
+def standing(request):
+    sim = Simulation(WorldConfig(slope_deg=request.param))
+    result = sim.run(crouch_controller(), 5.0)
+    return request.param, sim, result
+
+
+def test_stands_5_s(standing):
+    slope, _, r = standing
+    assert r.invalid is None and not r.fell and r.duration == pytest.approx(5.0)
+    assert abs(r.distance) < 1e-3 and r.lateral_drift < 1e-3 and abs(r.heading_change) < 1e-3
+    assert r.step_count == 0 and r.duty_factor == 1.0 and r.stride_duration is None
+    assert r.clamped_fraction == 0.0
+
+
+def test_normal_force_is_the_weight(standing):
+    slope, _, r = standing
+    last = r.timeseries[r.timeseries["t"] >= 4.0]
+    # the normal force is the weight's component normal to the slope (within 2 % of the weight)
+    assert last["force_total"].mean() == pytest.approx(WEIGHT, rel=0.02)
+    assert last["force_total"].mean() == pytest.approx(WEIGHT * math.cos(math.radians(slope)), rel=1e-3)
+    loads = last[["load_l", "load_r"]].sum(axis=1)
+    assert np.allclose(loads, last["force_total"] / WEIGHT, rtol=1e-9)
+    for side in "lr":
+        corners = last[[f"fsr_{side}_{c}" for c in ("fl", "fr", "rl", "rr")]]
+        assert np.allclose(corners.sum(axis=1), last[f"load_{side}"], atol=1e-12)
+        assert (corners.to_numpy() >= -1e-12).all()
+
+
+def test_cop_inside_the_support_polygon(standing):
+    slope, sim, r = standing
+    sensors = sim.sensors
+    points = np.array([p for p, f, owner in sensors.contacts])
+    assert len(points) >= 6 and all(owner in (0, 1) for _, _, owner in sensors.contacts)
+    # the reported CoP, taken back from the heading frame to the world
+    row = r.timeseries.iloc[-1]
+    yaw = sensors.yaw
+    dx, dy = row["cop_x"], row["cop_y"]
+    cop = sensors.com[:2] + [math.cos(yaw) * dx - math.sin(yaw) * dy, math.sin(yaw) * dx + math.cos(yaw) * dy]
+    # standing square to the ground, the CoP is well inside the polygon, not on an edge
+    assert _margin(cop, _hull(points[:, :2])) > 0.02
+
+
+def test_standing_sensors(standing):
+    slope, _, r = standing
+    row = r.timeseries.iloc[-1]
+    grade = math.radians(slope)
+    # soles flat on the slope: the robot stands square to it, so its pitch is minus the slope
+    assert row["pitch"] == pytest.approx(-grade, abs=2e-3)
+    assert abs(row["roll"]) < 1e-3
+    assert np.linalg.norm([row["acc_x"], row["acc_y"], row["acc_z"]]) == pytest.approx(9.81, rel=1e-3)
+    assert row["acc_z"] == pytest.approx(9.81 * math.cos(grade), rel=1e-3)
+    assert abs(row["clear_l"]) < 5e-4 and abs(row["clear_r"]) < 5e-4
+    assert 0.18 < row["com_z"] < 0.23
+    q = row[[f"q_{j}" for j in JOINT_NAMES]].to_numpy()
+    target = row[[f"target_{j}" for j in JOINT_NAMES]].to_numpy()
+    assert np.abs(q - target).max() < 0.01
+
+
+def test_placement_puts_both_soles_on_the_ground_at_rest(standing):
+    _, _, r = standing
+    first = r.timeseries.iloc[0]
+    assert first["t"] == 0.0
+    assert abs(first["clear_l"]) < 1e-9 and abs(first["clear_r"]) < 1e-9
+    assert first["com_x"] == 0.0 and first["com_y"] == 0.0
+    # no drop: the CoM hardly moves between the first and the last tick
+    assert abs(r.timeseries["com_z"].iloc[-1] - first["com_z"]) < 1e-4
+
+
+def test_timeseries_layout(standing):
+    _, _, r = standing
+    ts = r.timeseries
+    assert list(ts.columns[:1 + N_SENSORS]) == ["t", *SENSOR_NAMES]
+    assert [c for c in ts.columns if c.startswith("target_")] == [f"target_{j}" for j in JOINT_NAMES]
+    assert len(ts) == 626 and np.allclose(np.diff(ts["t"]), 0.008)
+
+
+def test_course_is_continuous_and_the_robot_stands_on_its_start():
+    assert "updown" in COURSES
+    config = WorldConfig(course="updown")
+    terrain = terrain_of(config)
+    assert terrain.height(0.0) == 0.0 and terrain.height(0.25) == 0.0
+    assert max(terrain.zs) == pytest.approx(0.3 * math.tan(math.radians(5.0)))
+    sim = Simulation(config)
+    ground = sim.world.getSkeleton("ground")
+    ends = []
+    for i in range(ground.getNumBodyNodes()):
+        body = ground.getBodyNode(i)
+        size = body.getShapeNode(0).getShape().getSize()
+        transform = body.getWorldTransform()
+        ends.append([transform.multiply([sx * size[0] / 2, 0, size[2] / 2]) for sx in (-1, 1)])
+    for (_, end), (start, _) in zip(ends, ends[1:]):
+        assert np.allclose(end, start, atol=1e-9)  # each box's top face ends where the next begins
+    for (a, b) in ends:
+        assert terrain.height(a[0]) == pytest.approx(a[2], abs=1e-9)
+        assert terrain.height(b[0]) == pytest.approx(b[2], abs=1e-9)
+    r = sim.run(crouch_controller(), 1.0)
+    assert r.invalid is None and not r.fell
+    assert r.timeseries["force_total"].iloc[-20:].mean() == pytest.approx(WEIGHT, rel=0.02)
+
+
+def test_clearance_of_a_lifted_foot():
+    # a shorter left leg: placement puts the right sole on the ground, the left one above it
+    q = StandingController().targets.copy()
+    q[joint_index("j_tibia_l")] -= 0.4
+    q[joint_index("j_thigh2_l")] += 0.2
+    q[joint_index("j_ankle1_l")] -= 0.2
+
+    class Lifted:
+        def reset(self):
+            pass
+
+        def step(self, t, obs):
+            return q
+
+    r = run_episode(Lifted(), WorldConfig(), 0.05)
+    first = r.timeseries.iloc[0]
+    assert abs(first["clear_r"]) < 1e-9
+    assert first["clear_l"] > 0.005
+    assert first["load_l"] == 0.0
+
+
+def test_episodes_are_bit_identical_and_a_reused_world_matches_a_fresh_one():
+    a = run_episode(sway_controller(), WorldConfig(slope_deg=2.0), 2.0)
+    b = run_episode(sway_controller(), WorldConfig(slope_deg=2.0), 2.0)
+    sim = Simulation(WorldConfig(slope_deg=2.0))
+    sim.run(crouch_controller(), 0.5)
+    c = sim.run(sway_controller(), 2.0)
+    assert a.timeseries["q_j_thigh1_l"].std() > 0.005  # the sway moved the joints
+    for other in (b, c):
+        assert a.metrics() == other.metrics()
+        pd.testing.assert_frame_equal(a.timeseries, other.timeseries, check_exact=True)
+
+
+class _Scripted:
+    """Returns the crouch, then ``bad`` from ``t >= 0.1`` s."""
+
+    def __init__(self, bad):
+        self.bad = bad
+        self.base = StandingController().targets
+
+    def reset(self):
+        pass
+
+    def step(self, t, obs):
+        if t < 0.1:
+            return self.base
+        if isinstance(self.bad, Exception):
+            raise self.bad
+        return self.bad
+
+
+def _with(index, value):
+    q = StandingController().targets.copy()
+    q[index] = value
+    return q
+
+
+@pytest.mark.parametrize("bad, reason", [
+    (_with(3, np.nan), "non-finite target for j_high_arm_l"),
+    (_with(0, np.inf), "non-finite target for j_shoulder_r"),
+    (np.zeros(19), "shape (19,)"),
+    (np.zeros((2, 20)), "shape (2, 20)"),
+    ("twenty", "non-numeric"),
+    (None, "shape ()"),
+    (RuntimeError("boom"), "controller raised RuntimeError at t=0.104 s: boom"),
+])
+def test_bad_controller_output_ends_the_episode_invalid(bad, reason):
+    r = run_episode(_Scripted(bad), WorldConfig(), 1.0)
+    assert r.invalid is not None and reason in r.invalid
+    assert not r.fell
+    assert r.duration == pytest.approx(0.104)  # stopped at the first bad tick
+    assert len(r.timeseries) == 14
+
+
+def test_controller_failing_before_the_start_is_invalid():
+    class Broken:
+        def reset(self):
+            raise ValueError("no reset")
+
+        def step(self, t, obs):
+            return np.zeros(N_JOINTS)
+
+    r = run_episode(Broken(), WorldConfig(), 1.0)
+    assert r.invalid.startswith("controller raised ValueError before the start")
+    assert r.duration == 0.0 and r.distance == 0.0
+
+
+def test_out_of_range_targets_are_clamped_to_the_limits():
+    huge = np.full(N_JOINTS, 1e6)
+    r = run_episode(_Scripted(huge), WorldConfig(), 0.3)
+    assert r.invalid is None
+    assert r.clamped_fraction == pytest.approx((38 - 13) / 38)
+    targets = r.timeseries[[f"target_{j}" for j in JOINT_NAMES]].iloc[-1].to_numpy()
+    assert np.array_equal(targets, UPPER)
+    assert (r.timeseries[[f"target_{j}" for j in JOINT_NAMES]].to_numpy() <= UPPER).all()
+
+
+def test_a_fall_stops_the_episode():
+    class Topple:  # straight legs, then a sudden deep hip flexion: the torso pitches over
+        def reset(self):
+            pass
+
+        def step(self, t, obs):
+            q = np.zeros(N_JOINTS)
+            if t > 0.2:
+                q[joint_index("j_thigh2_l")] = 1.5   # anatomical hip pitch -1.5 on both legs
+                q[joint_index("j_thigh2_r")] = -1.5
+            return q
+
+    r = run_episode(Topple(), WorldConfig(), 5.0)
+    assert r.invalid is None
+    assert r.fell and 0.2 < r.fall_time < 5.0
+    assert r.duration == pytest.approx(r.fall_time)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(duration=-1.0), "duration=-1.0"),
+    (dict(duration=0.0), "duration=0.0"),
+    (dict(duration=float("nan")), "finite"),
+    (dict(settle_time=-0.1), "settle_time"),
+])
+def test_bad_episode_arguments_raise(kwargs, message):
+    args = dict(duration=1.0) | kwargs
+    with pytest.raises(ValueError, match=message):
+        run_episode(crouch_controller(), WorldConfig(), **args)
+
+
+def test_not_a_controller_raises():
+    with pytest.raises(ValueError, match="reset"):
+        run_episode(object(), WorldConfig(), 1.0)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(slope_deg=31.0), "slope_deg=31.0"),
+    (dict(slope_deg=float("inf")), "finite"),
+    (dict(course="moon"), "unknown course 'moon'"),
+    (dict(course="updown", slope_deg=3.0), "slope_deg=0"),
+    (dict(control_period=0.0085), "integer multiple"),
+    (dict(time_step=0.1), "time_step"),
+    (dict(friction=0.0), "friction"),
+])
+def test_bad_world_config_raises(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        WorldConfig(**kwargs)
+
+
+def test_bench_sim_reports_the_keys():
+    result = bench_sim(steps=200, repeats=1)
+    for key in ("bare_step_us", "episode_step_us", "ratio", "realtime_factor"):
+        assert result[key] > 0
+    assert result["ratio"] == pytest.approx(result["episode_step_us"] / result["bare_step_us"])
