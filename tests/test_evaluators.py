@@ -23,6 +23,7 @@ from symgait.evaluation import (DaskEvaluator, EvalFailure, Evaluator, Evaluator
 from symgait.evaluation.bench import bench_pool  # noqa: E402
 
 ITEMS = [3, -1, 4, 1, -5, 9, 2, 6]
+NO_DASK = "the dask extra is not installed (pip install symgait[dask])"
 EXPECTED = [x * x for x in ITEMS]
 
 
@@ -263,7 +264,7 @@ def test_make_evaluator_picks_the_backend():
 
 
 def test_dask_local_cluster_matches_the_other_backends():
-    pytest.importorskip("distributed", reason="the dask extra is not installed (pip install symgait[dask])")
+    pytest.importorskip("distributed", reason=NO_DASK)
     with make_evaluator(dask_local=2) as evaluator:
         assert isinstance(evaluator, DaskEvaluator) and evaluator.workers == 2
         assert evaluator.scheduler_address.startswith("tcp://127.0.0.1:")
@@ -284,7 +285,7 @@ def test_dask_local_cluster_matches_the_other_backends():
 
 
 def test_dask_timeout_costs_only_the_hung_items():
-    pytest.importorskip("distributed", reason="the dask extra is not installed (pip install symgait[dask])")
+    pytest.importorskip("distributed", reason=NO_DASK)
     with DaskEvaluator(local_workers=2, timeout=0.5) as evaluator:
         results = evaluator.map(funcs.square_or_hang, [3, -1, 4])
         assert results[0] == 9 and results[2] == 16

@@ -78,7 +78,8 @@ def _worker_main(conn, initializer, initargs) -> None:
                 conn.send(("setup_error", f"fn could not be loaded in a worker process "
                                           f"({describe_exception(exc)}); a spawned worker imports fn "
                                           "by module and name, so define it at the top level of an "
-                                          "importable module (not in __main__ of an interactive session)"))
+                                          "importable module (not in __main__ of an "
+                                          "interactive session)"))
                 continue
         for payload in payloads:
             try:
