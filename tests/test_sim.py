@@ -309,3 +309,59 @@ def test_bench_sim_reports_the_keys():
     for key in ("bare_step_us", "episode_step_us", "ratio", "realtime_factor"):
         assert result[key] > 0
     assert result["ratio"] == pytest.approx(result["episode_step_us"] / result["bare_step_us"])
+
+
+@pytest.mark.parametrize("sabotage, reason", [
+    ("nan", "state blew up: non-finite positions"),
+    ("speed", "state blew up: a speed above"),
+    ("away", "robot left the world"),
+])
+def test_a_blown_up_state_ends_the_episode_invalid(sabotage, reason):
+    sim = Simulation(WorldConfig())
+    crouch = StandingController().targets
+
+    class Saboteur:  # corrupts the world's state once, at t = 0.104 s
+        def reset(self):
+            pass
+
+        def step(self, t, obs):
+            if 0.1 < t < 0.105:
+                skeleton = sim.model.skeleton
+                p, v = skeleton.getPositions(), skeleton.getVelocities()
+                if sabotage == "nan":
+                    p[8] = np.nan
+                elif sabotage == "speed":
+                    v[3] = 500.0
+                else:
+                    p[4] = 4.0  # 4 m to the side: off the 6 m wide ground
+                skeleton.setPositions(p)
+                skeleton.setVelocities(v)
+            return crouch
+
+    r = sim.run(Saboteur(), 2.0)
+    assert r.invalid is not None and r.invalid.startswith(reason)
+    assert r.duration == pytest.approx(0.112)
+
+
+def test_record_false_gives_the_same_metrics_without_timeseries():
+    a = run_episode(sway_controller(), WorldConfig(), 1.0, record=False)
+    b = run_episode(sway_controller(), WorldConfig(), 1.0)
+    assert a.timeseries is None and b.timeseries is not None
+    assert a.metrics() == b.metrics()
+
+
+def test_steps_are_detected_from_sole_clearance():
+    from symgait.sim._metrics import gait_events
+
+    t = np.arange(0, 6.0, 0.008)
+    phase = (t % 1.0)
+    # each foot swings (5 mm up) for 0.3 s per 1 s stride, the right half a stride after the left
+    lift_l = np.where((phase > 0.1) & (phase < 0.4), 0.005, 0.0)
+    lift_r = np.where(((phase + 0.5) % 1.0 > 0.1) & ((phase + 0.5) % 1.0 < 0.4), 0.005, 0.0)
+    x = 0.05 * np.floor(t)  # each touchdown lands 5 cm further on
+    events = gait_events(t, np.column_stack([lift_l, lift_r]), np.column_stack([x + 0.05, x + 0.05]),
+                         settle_time=0.5)
+    assert events.stride_duration == pytest.approx(1.0, abs=0.01)
+    assert events.stride_length == pytest.approx(0.05)
+    assert events.duty_factor == pytest.approx(0.7, abs=0.02)
+    assert events.step_count == 11
