@@ -17,9 +17,9 @@ sys.path.insert(0, str(Path(__file__).parent))  # spawned workers re-import _eva
 
 import _eval_funcs as funcs  # noqa: E402
 
-from symgait.evaluation import (DaskEvaluator, EvalFailure, Evaluator, EvaluatorError,  # noqa: E402
-                                ProcessPoolEvaluator, SerialEvaluator, default_workers,
-                                make_evaluator)
+from symgait.evaluation import (DaskEvaluator, DaskNotInstalledError, EvalFailure,  # noqa: E402
+                                Evaluator, EvaluatorError, ProcessPoolEvaluator, SerialEvaluator,
+                                default_workers, make_evaluator)
 from symgait.evaluation.bench import bench_pool  # noqa: E402
 
 ITEMS = [3, -1, 4, 1, -5, 9, 2, 6]
@@ -297,3 +297,10 @@ def test_bench_pool_reports_its_numbers():
     numbers = bench_pool(seconds_per_item=0.02, items=2, repeats=1, overhead_items=5)
     assert numbers["speedup_2_workers"] > 0 and numbers["spawn_startup_s"] > 0
     assert numbers["overhead_ms_per_item"] > 0 and numbers["overhead_ms_per_item_chunk8"] > 0
+
+
+def test_dask_backend_without_the_extra_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if dask[distributed] were absent
+    with pytest.raises(DaskNotInstalledError, match=r"pip install symgait\[dask\]"):
+        make_evaluator(dask_local=1)
+    assert issubclass(DaskNotInstalledError, ValueError)
