@@ -34,7 +34,8 @@ def resolve_gait(name: str, *, rank: int = 1):
 
         return baseline_spec(), "baseline CPG"
     if name == "best" or Path(name).is_dir():
-        from symgait.runs import RunError, gait_from_run
+        from symgait.evolution import gait_from_run
+        from symgait.runs import RunError
 
         try:
             return gait_from_run(None if name == "best" else Path(name), rank=rank)
@@ -46,9 +47,9 @@ def resolve_gait(name: str, *, rank: int = 1):
         try:
             if isinstance(data, dict) and data.get("format") == "symgait-gait/1":
                 return gait_from_dict(data), path.stem
-            from symgait.runs import gait_from_genome_file
+            from symgait.evolution import gait_from_genome_data
 
-            return gait_from_genome_file(path, data), path.stem
+            return gait_from_genome_data(data, name=path.stem), path.stem
         except FormatError as exc:
             raise ResolveError(f"{path}: {exc}") from None
     if not path.exists():

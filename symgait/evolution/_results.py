@@ -19,7 +19,8 @@ from symgait.walking import gait_from_formulas
 from ._run import RunState, load_run
 
 __all__ = ["ranked_entries", "results_table", "write_results", "gait_from_run", "results_markdown",
-           "TABLE_COLUMNS", "markdown_table", "finish_run"]
+           "TABLE_COLUMNS", "markdown_table", "finish_run",
+           "gait_from_genome_data"]
 
 TABLE_COLUMNS = ("rank", "fitness", "distance", "velocity", "fell", "cost_of_transport", "stride_length",
                  "stride_duration", "duty_factor", "complexity", "generation")
@@ -140,3 +141,25 @@ def finish_run(state: RunState, *, timeout: float = 2.0) -> list[Path]:
         result = run_episode(FormulaController(spec), config, state.settings.task.duration)
         paths.append(plot_functional({f"best of {state.run_dir.name}": result}, state.run_dir / "functional.png"))
     return paths
+
+
+def gait_from_genome_data(data, *, name: str = "genome") -> GaitSpec:
+    """A genome JSON object (``Genome.to_dict``, optionally with a ``task``) as a GaitSpec.
+
+    Without a ``task`` the genome runs on the default flat task (its amplitude, posture and stride).
+    """
+    from symgait.gp import Genome
+    from symgait.serialize import FormatError
+    from symgait.walking import TASKS, WalkTask
+
+    from symgait.gait import INPUT_SYMBOLS
+
+    if not isinstance(data, dict):
+        raise FormatError("genome: expected a JSON object")
+    try:
+        task = WalkTask.from_dict(data["task"]) if "task" in data else TASKS["flat"]
+    except (TypeError, ValueError) as exc:
+        raise FormatError(f"genome: bad 'task': {exc}") from None
+    genome = Genome.from_dict({k: v for k, v in data.items() if k != "task"},
+                              symbols=[s.name for s in INPUT_SYMBOLS], slots=task.evolved_dofs)
+    return gait_from_formulas(task, [genome[d] for d in task.evolved_dofs], name=name)

@@ -67,12 +67,12 @@ def _gp(population: int, feedback: bool) -> GPConfig:
     # has 6). Constants in [-1, 1] rad cover every useful joint amplitude and phase.
     return GPConfig(slots=DEFAULT_EVOLVED_DOFS, primitives=PrimitiveSet.gait(feedback=feedback),
                     population_size=population, max_depth=6, max_size=25, init_depth=(1, 3),
-                    elite=max(1, population // 16), tournament_size=3)
+                    elite=max(1, population // 16), tournament_size=3, unique_offspring=True)
 
 
 # name -> (task name, task overrides, population, generations, feedback)
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 10.0}, 24, 12, False),
+    "quick": ("flat", {"duration": 12.0}, 24, 10, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),

@@ -129,6 +129,9 @@ class GPConfig:
     internal_node_bias: probability of picking a function (not leaf) node as crossover/mutation point.
     constant_sigma: relative standard deviation of constant perturbation.
     max_retries: attempts to produce a child within the limits before returning the parent.
+    unique_offspring: a child identical to a genome already scored or already in the next
+        generation is mutated again (up to max_retries times): with small populations, duplicates
+        otherwise fill the population and waste its evaluations on cached genomes.
     """
 
     slots: tuple[str, ...] = GAIT_SLOTS
@@ -145,6 +148,7 @@ class GPConfig:
     internal_node_bias: float = 0.9
     constant_sigma: float = 0.2
     max_retries: int = 8
+    unique_offspring: bool = False
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731

@@ -225,11 +225,19 @@ class GPEngine:
             return pop[select_parent(rng, fitness, complexity, tournament_size=c.tournament_size,
                                      parsimony=c.parsimony)]
 
+        seen = {g.key for g in new}
         while len(new) < c.population_size:
             i = min(int(np.searchsorted(self._op_cum, rng.random(), side="right")), len(self._op_names) - 1)
             name = self._op_names[i]
             parents = [parent(), parent()] if name in CROSSOVERS else [parent()]
-            new.extend(self._variation.apply(name, rng, parents))
+            for child in self._variation.apply(name, rng, parents):
+                if c.unique_offspring:
+                    for _ in range(c.max_retries):
+                        if child.key not in seen and child.key not in self.cache:
+                            break
+                        child = self._variation.apply("subtree_mutation", rng, [child])[0]
+                seen.add(child.key)
+                new.append(child)
         self.population = new[:c.population_size]
 
     @property

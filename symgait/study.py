@@ -1,0 +1,252 @@
+"""The study: hand-tuned CPG against evolved open-loop and feedback gaits, on flat ground, slopes and a course.
+
+Each experiment is one function that writes its tables (CSV and Markdown), plots and the command that
+made them into ``results/<experiment>/``; the evolution runs it needs live in ``results/runs/`` and are
+reused (or resumed from their checkpoint) when they already exist, so an interrupted study continues
+where it stopped and a finished one re-renders its tables without evolving again.
+
+Controllers: ``baseline`` (the hand-tuned CPG), ``open-s<k>`` (evolved on flat ground without
+feedback, seed k), ``feedback-s<k>`` (evolved on flat ground with feedback), ``slopefb-s<k>`` (evolved
+with feedback on the slope task).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from symgait.evolution import (EvaluatorOptions, gait_from_run, load_run, markdown_table, resume_run,
+                               settings_from_preset, start_run)
+from symgait.gait import FormulaController, GaitSpec
+from symgait.runs import CHECKPOINT_FILE, atomic_write_text, is_run_dir
+from symgait.serialize import gait_from_dict, gait_to_dict
+
+__all__ = ["StudyConfig", "EXPERIMENTS", "run_flat", "run_slopes", "run_slope_evolution", "run_course",
+           "run_functional", "study_controllers", "episode_row", "SLOPES"]
+
+SLOPES = tuple(float(s) for s in range(-10, 11, 2))
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Budgets of the study's evolutions and evaluations (saved beside every table)."""
+
+    results_dir: Path = Path("results")
+    seeds: int = 3
+    population: int = 30
+    generations: int = 15
+    episode: float = 10.0          # s per evaluation episode during evolution
+    evaluation: float = 30.0       # s per episode when comparing controllers
+    workers: int | None = None
+
+    @property
+    def runs_dir(self) -> Path:
+        return Path(self.results_dir) / "runs"
+
+    def options(self) -> EvaluatorOptions:
+        return EvaluatorOptions(workers=self.workers)
+
+
+def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
+    """The run directory of one study evolution, evolving or resuming it as needed."""
+    preset, feedback = {"open": ("flat", False), "feedback": ("flat", True), "slopefb": ("slope", True)}[kind]
+    run_dir = config.runs_dir / f"{kind}-s{seed}"
+    if is_run_dir(run_dir) and (run_dir / CHECKPOINT_FILE).is_file():
+        state = load_run(run_dir)
+        if state.engine.generation < state.settings.generations:
+            resume_run(run_dir, options=config.options(), progress=progress)
+    else:
+        settings = settings_from_preset(preset, population=config.population, generations=config.generations,
+                                        seed=seed, feedback=feedback, duration=config.episode)
+        if run_dir.exists() and not any(run_dir.iterdir()):
+            run_dir.rmdir()
+        start_run(settings, run_dir, options=config.options(), progress=progress)
+    from symgait.evolution import finish_run
+
+    finish_run(load_run(run_dir))
+    return run_dir
+
+
+def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None) -> dict[str, GaitSpec]:
+    """name -> GaitSpec of the baseline and the best of every evolution of the given kinds."""
+    from symgait.cpg import baseline_spec
+
+    specs = {"baseline": baseline_spec()}
+    for kind in kinds:
+        for seed in range(config.seeds):
+            spec, _ = gait_from_run(_evolved(config, kind, seed, progress), rank=1)
+            specs[f"{kind}-s{seed}"] = replace(spec, name=f"{kind}-s{seed}")
+    return specs
+
+
+def _stride_cv(result) -> float | None:
+    """Coefficient of variation of same-foot touchdown intervals: the regularity of the gait's timing."""
+    from symgait.sim._metrics import gait_events
+
+    ts = result.timeseries
+    if ts is None or len(ts) < 3:
+        return None
+    events = gait_events(ts["t"].to_numpy(), ts[["clear_l", "clear_r"]].to_numpy(),
+                         ts[["sole_x_l", "sole_x_r"]].to_numpy(), settle_time=3.0)
+    gaps = np.concatenate([np.diff(t) for t in events.touchdown_t])
+    return float(gaps.std() / gaps.mean()) if gaps.size >= 2 and gaps.mean() > 0 else None
+
+
+def episode_row(name: str, result) -> dict:
+    def num(v):
+        return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
+
+    return {"controller": name, "distance": num(result.distance), "velocity": num(result.velocity),
+            "lateral_drift": num(result.lateral_drift), "fell": bool(result.fell),
+            "fall_time": num(result.fall_time), "invalid": result.invalid,
+            "stride_duration": num(result.stride_duration), "stride_length": num(result.stride_length),
+            "duty_factor": num(result.duty_factor), "energy": num(result.energy),
+            "cost_of_transport": num(result.cost_of_transport), "stride_cv": _stride_cv(result)}
+
+
+def _episode_job(item) -> dict:
+    """Worker: one controller on one world (picklable plain data in, plain row out)."""
+    name, gait, world, duration, extra = item
+    from symgait.sim import WorldConfig, run_episode
+
+    result = run_episode(FormulaController(gait_from_dict(gait)), WorldConfig(**world), duration)
+    return {**episode_row(name, result), **extra}
+
+
+def _evaluate(config: StudyConfig, jobs: list) -> pd.DataFrame:
+    from symgait.evaluation import EvalFailure, make_evaluator
+
+    with make_evaluator(workers=config.workers, timeout=600.0) as evaluator:
+        rows = evaluator.map(_episode_job, jobs)
+    out = []
+    for job, row in zip(jobs, rows):
+        if isinstance(row, EvalFailure):
+            row = {"controller": job[0], "invalid": f"evaluation failed: {row.reason}", **job[4]}
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def _write(directory: Path, name: str, table: pd.DataFrame, command: str, config: StudyConfig) -> list[Path]:
+    directory.mkdir(parents=True, exist_ok=True)
+    csv, md = directory / f"{name}.csv", directory / f"{name}.md"
+    atomic_write_text(csv, table.to_csv(index=False))
+    note = (f"Command: `{command}`  \nBudget: seeds 0..{config.seeds - 1}, population {config.population}, "
+            f"{config.generations} generations, {config.episode:g} s evolution episodes, "
+            f"{config.evaluation:g} s evaluation episodes.\n\n")
+    atomic_write_text(md, note + markdown_table(table) + "\n")
+    return [csv, md]
+
+
+def _command(experiment: str, config: StudyConfig) -> str:
+    return (f"symgait study {experiment} --seeds {config.seeds} --population {config.population} "
+            f"--generations {config.generations} --episode {config.episode:g} --evaluation {config.evaluation:g}")
+
+
+def run_flat(config: StudyConfig, progress=None) -> list[Path]:
+    """Experiment 1: every controller on flat ground, with gait figures and timing regularity."""
+    specs = study_controllers(config, progress=progress)
+    jobs = [(name, gait_to_dict(spec), {}, config.evaluation, {}) for name, spec in specs.items()]
+    table = _evaluate(config, jobs)
+    directory = Path(config.results_dir) / "flat"
+    paths = _write(directory, "flat", table, _command("flat", config), config)
+    formulas = {name: {dof: str(spec.formula(dof)) for dof in spec.formulas} for name, spec in specs.items()}
+    rows = [{"controller": n, **f} for n, f in formulas.items()]
+    paths += _write(directory, "formulas", pd.DataFrame(rows), _command("flat", config), config)
+    return paths
+
+
+def _walkable_range(rows: pd.DataFrame) -> tuple[float | None, float | None]:
+    """The widest interval of consecutive slopes around 0 (or the nearest walked one) without a fall."""
+    ok = {float(r.slope): not r.fell and not isinstance(r.invalid, str) for r in rows.itertuples()}
+    slopes = sorted(ok)
+    walked = [s for s in slopes if ok[s]]
+    if not walked:
+        return None, None
+    centre = min(walked, key=abs)
+    i = slopes.index(centre)
+    lo = hi = i
+    while lo - 1 >= 0 and ok[slopes[lo - 1]]:
+        lo -= 1
+    while hi + 1 < len(slopes) and ok[slopes[hi + 1]]:
+        hi += 1
+    return slopes[lo], slopes[hi]
+
+
+def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback", "slopefb"),
+               slopes=SLOPES) -> list[Path]:
+    """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller."""
+    from symgait.plots import plot_slope_sweep
+
+    specs = study_controllers(config, kinds=kinds, progress=progress)
+    jobs = [(name, gait_to_dict(spec), {"slope_deg": s}, config.evaluation, {"slope": s})
+            for name, spec in specs.items() for s in slopes]
+    table = _evaluate(config, jobs)
+    directory = Path(config.results_dir) / "slopes"
+    paths = _write(directory, "slopes", table[["controller", "slope", "distance", "velocity", "fell", "fall_time",
+                                               "lateral_drift", "invalid"]], _command("slopes", config), config)
+    ranges = []
+    for name, rows in table.groupby("controller", sort=False):
+        lo, hi = _walkable_range(rows)
+        ranges.append({"controller": name, "walks_from": lo, "walks_to": hi,
+                       "width_deg": None if lo is None else hi - lo,
+                       "slopes_walked": int((~rows["fell"].astype(bool)).sum())})
+    paths += _write(directory, "walkable_range", pd.DataFrame(ranges), _command("slopes", config), config)
+    paths.append(plot_slope_sweep(table, directory / "slopes.png"))
+    return paths
+
+
+def run_slope_evolution(config: StudyConfig, progress=None) -> list[Path]:
+    """Experiment 3: evolve with feedback on the slope task (its comparison is in run_slopes)."""
+    return [_evolved(config, "slopefb", seed, progress) for seed in range(config.seeds)]
+
+
+def run_course(config: StudyConfig, progress=None) -> list[Path]:
+    """Experiment 4: distance and falls on the up/flat/down course."""
+    specs = study_controllers(config, kinds=("open", "feedback", "slopefb"), progress=progress)
+    jobs = [(name, gait_to_dict(spec), {"course": "updown"}, config.evaluation, {}) for name, spec in specs.items()]
+    table = _evaluate(config, jobs)
+    return _write(Path(config.results_dir) / "course", "course",
+                  table[["controller", "distance", "velocity", "fell", "fall_time", "lateral_drift", "invalid"]],
+                  _command("course", config), config)
+
+
+def run_functional(config: StudyConfig, progress=None) -> list[Path]:
+    """Experiment 5: roll, pitch, CoM, CoP, foot loads and clearance of the best open-loop and feedback gaits."""
+    from symgait.plots import plot_functional
+    from symgait.sim import WorldConfig, run_episode
+
+    flat_csv = Path(config.results_dir) / "flat" / "flat.csv"
+    if not flat_csv.is_file():
+        run_flat(config, progress)
+    flat = pd.read_csv(flat_csv)
+    specs = study_controllers(config, progress=progress)
+    chosen = {"baseline": specs["baseline"]}
+    for kind in ("open", "feedback"):
+        rows = flat[flat["controller"].str.startswith(kind + "-")]
+        if len(rows):
+            best = rows.sort_values("distance", ascending=False).iloc[0]["controller"]
+            chosen[best] = specs[best]
+    results = {name: run_episode(FormulaController(spec), WorldConfig(), config.evaluation)
+               for name, spec in chosen.items()}
+    directory = Path(config.results_dir) / "functional"
+    directory.mkdir(parents=True, exist_ok=True)
+    path = plot_functional(results, directory / "functional.png", t_range=(10.0, 16.0))
+    table = pd.DataFrame([{**episode_row(n, r),
+                           "roll_amplitude": float(r.timeseries["roll"].std()),
+                           "pitch_amplitude": float(r.timeseries["pitch"].std()),
+                           "max_clearance": float(r.timeseries[["clear_l", "clear_r"]].max().max())}
+                          for n, r in results.items()])
+    return [path, *_write(directory, "functional", table, _command("functional", config), config)]
+
+
+EXPERIMENTS = {
+    "flat": run_flat,
+    "slopes": run_slopes,
+    "slope-evolve": run_slope_evolution,
+    "course": run_course,
+    "functional": run_functional,
+}
