@@ -30,6 +30,7 @@ from symgait.serialize import gait_to_dict
 
 from ._c_printer import c_code
 from ._errors import ExportError
+from ._loader import EXACT_FLAGS
 from ._python_printer import python_code
 
 __all__ = ["LANGUAGES", "export_gait", "render_python", "render_c", "controller_name", "exported_spec",
@@ -42,7 +43,7 @@ _C_KEYWORDS = frozenset(
     "int long register restrict return short signed sizeof static struct switch typedef union unsigned "
     "void volatile while".split())
 # main.c sits beside the controller; a module named math would shadow the import it needs.
-_RESERVED = frozenset({"main", "math", "gait", "symgait"}) | _C_KEYWORDS
+_RESERVED = frozenset({"main", "math", "symgait"}) | _C_KEYWORDS
 
 _SIDE_WORD = {"l": "left", "r": "right"}
 _SENSOR_UNITS = (
@@ -177,6 +178,7 @@ def _context(spec: GaitSpec, name: str) -> dict:
         "slots": slots,
         "fixed": {k: repr(float(v)) for k, v in sorted(spec.fixed.items())},
         "c_helpers": sorted(c_helpers),
+        "exact_flags": " ".join(EXACT_FLAGS),
     }
 
 

@@ -26,11 +26,14 @@ from symgait.sensors import N_SENSORS
 
 from ._errors import CompileError, CompilerNotFoundError, ExportError
 
-__all__ = ["load_controller", "load_python_controller", "load_c_controller", "CController",
+__all__ = ["EXACT_FLAGS", "load_controller", "load_python_controller", "load_c_controller", "CController",
            "find_compiler", "compile_shared_library", "C_FLAGS", "cache_dir"]
 
-# -ffp-contract=off: no fused multiply-add, so the C computes exactly what the Python computes.
-C_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")
+# Flags that make the C compute exactly what the Python computes: no fused multiply-add, and no
+# compile-time folding of libm calls with constant arguments (the compiler rounds those correctly,
+# libm at run time - as Python calls it - may differ in the last bit).
+EXACT_FLAGS = ("-ffp-contract=off", *(f"-fno-builtin-{f}" for f in ("sin", "cos", "tanh", "exp", "pow", "fmod")))
+C_FLAGS = ("-std=c99", "-O2", *EXACT_FLAGS)
 _COMPILERS = ("cc", "gcc", "clang")
 _STEP_RE = re.compile(r"^void\s+(\w+)_step\s*\(\s*(\w+)_state\s*\*", re.MULTILINE)
 
