@@ -75,8 +75,16 @@ def _sensor_unit(name: str) -> str:
     return ""
 
 
+def _check_spec(spec) -> GaitSpec:
+    if not isinstance(spec, GaitSpec):
+        raise ExportError(f"expected a symgait.gait.GaitSpec, got {type(spec).__name__}; build one or load "
+                          "it with symgait.serialize.gait_from_dict")
+    return spec
+
+
 def controller_name(spec: GaitSpec, name: str | None = None) -> str:
     """The identifier used for file names and C prefixes: ``name`` checked, or derived from the gait."""
+    _check_spec(spec)
     if name is not None:
         if not isinstance(name, str) or not _NAME_RE.match(name) or name in _RESERVED or keyword.iskeyword(name):
             raise ExportError(f"controller name {name!r} is not usable; use lower-case letters, digits and "
@@ -91,8 +99,7 @@ def controller_name(spec: GaitSpec, name: str | None = None) -> str:
 
 def exported_spec(spec: GaitSpec, simplify: Callable[[sympy.Expr], sympy.Expr] | None = None) -> GaitSpec:
     """The spec whose formulas the generated code prints: each formula passed through ``simplify``."""
-    if not isinstance(spec, GaitSpec):
-        raise ExportError(f"expected a symgait.gait.GaitSpec, got {type(spec).__name__}")
+    _check_spec(spec)
     for label, mapping in (("posture", spec.posture), ("fixed", spec.fixed)):
         for key, value in mapping.items():
             if not math.isfinite(float(value)):
@@ -116,6 +123,7 @@ def _formula_comment(expr: sympy.Expr) -> str:
 
 
 def _context(spec: GaitSpec, name: str) -> dict:
+    exported_spec(spec)  # checks the numbers
     formulas = []
     used: set[sympy.Symbol] = set()
     for k, dof in enumerate(LEG_DOFS):
@@ -143,6 +151,14 @@ def _context(spec: GaitSpec, name: str) -> dict:
         sides.append({"side": side, "word": _SIDE_WORD[side], "feedback": feedback,
                       "unpack": ", ".join(outputs) + ("," if len(outputs) == 1 else ""),
                       "call_args": ", ".join(f"{n}_{side}" for n in inputs)})
+    # each sensor is read once (indexing a numpy array is the costly part) and fanned out to the
+    # inputs of both legs that read it
+    reads: dict[int, dict] = {}
+    for side in sides:
+        for i in side["feedback"]:
+            row = reads.setdefault(i["sensor"], {"sensor": i["sensor"], "sensor_name": i["sensor_name"],
+                                                 "assign": []})
+            row["assign"].append({"var": f"{i['name']}_{side['side']}", "negate": i["negate"]})
     slots = []
     for dof, side, index, gain in spec.leg_slots():
         slots.append({"dof": dof, "side": side, "word": _SIDE_WORD[side], "index": index,
@@ -175,6 +191,7 @@ def _context(spec: GaitSpec, name: str) -> dict:
         "formulas": formulas,
         "formula_dofs": [f["dof"] for f in formulas],
         "sides": sides,
+        "sensor_reads": [reads[k] for k in sorted(reads)],
         "slots": slots,
         "fixed": {k: repr(float(v)) for k, v in sorted(spec.fixed.items())},
         "c_helpers": sorted(c_helpers),
