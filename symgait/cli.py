@@ -226,14 +226,51 @@ def export(lang, what, rank, out_dir):
 
         out_dir = project_root() / "generated" / label / lang
     try:
-        from symgait.gp import simplify_for_report
-
-        paths = export_gait(spec, lang=lang, out_dir=out_dir, name="controller",
-                            simplify=lambda e: simplify_for_report(e, timeout=2.0))
+        # The code prints the formulas exactly as evaluated (SymPy's canonical form): rounding them as
+        # the results table does would make the exported gait a different gait.
+        paths = export_gait(spec, lang=lang, out_dir=out_dir, name="controller")
     except ExportError as exc:
         raise CLIError(str(exc)) from None
     for path in paths:
         click.echo(str(path))
+
+
+# ----------------------------------------------------------------------------- study
+@cli.command()
+@click.argument("experiment", type=click.Choice(["flat", "slopes", "slope-evolve", "course", "functional", "all"]))
+@click.option("--seeds", type=click.IntRange(min=1), default=3, show_default=True, help="Evolution seeds per variant.")
+@click.option("--slope-seeds", type=click.IntRange(min=1), default=2, show_default=True,
+              help="Seeds of the evolutions on the slope task.")
+@click.option("--population", type=click.IntRange(min=2), default=20, show_default=True)
+@click.option("--generations", type=click.IntRange(min=1), default=10, show_default=True)
+@click.option("--episode", type=float, default=10.0, show_default=True, help="Seconds per evolution episode.")
+@click.option("--evaluation", type=float, default=30.0, show_default=True, help="Seconds per comparison episode.")
+@click.option("--results-dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),
+              show_default=True)
+@click.option("--workers", type=int, default=None, help="Worker processes (default: one per core).")
+@click.option("--seed-baseline/--from-scratch", default=True, show_default=True,
+              help="Start each evolution from a population holding the hand-tuned CPG, or from random trees.")
+@click.option("--quiet", is_flag=True)
+def study(experiment, seeds, slope_seeds, population, generations, episode, evaluation, results_dir, workers, seed_baseline,
+          quiet):
+    """Reproduce one experiment of the study (evolutions are reused or resumed from results/runs/)."""
+    from symgait.progress import BarProgress, LogProgress
+    from symgait.runs import RunError
+    from symgait.study import EXPERIMENTS, StudyConfig
+
+    for name, value in (("--episode", episode), ("--evaluation", evaluation)):
+        if not (value > 0 and math.isfinite(value)):
+            raise CLIError(f"{name} must be a positive number of seconds, got {value}")
+    config = StudyConfig(results_dir=results_dir, seeds=seeds, slope_seeds=slope_seeds, population=population, generations=generations,
+                         episode=episode, evaluation=evaluation, workers=workers, seed_baseline=seed_baseline)
+    progress = LogProgress() if quiet or not sys.stderr.isatty() else BarProgress()
+    names = list(EXPERIMENTS) if experiment == "all" else [experiment]
+    try:
+        for name in names:
+            for path in EXPERIMENTS[name](config, progress):
+                click.echo(f"wrote {path}")
+    except RunError as exc:
+        raise CLIError(str(exc)) from None
 
 
 # ----------------------------------------------------------------------------- bench
@@ -258,9 +295,10 @@ def _print_bench(result: dict, as_json: bool) -> None:
 @click.option("--json", "as_json", is_flag=True)
 def bench_sim_cmd(steps, as_json):
     """Bare world.step() cost against a full episode step with the baseline CPG and sensors."""
+    from symgait.cpg import baseline_controller
     from symgait.sim.bench import bench_sim
 
-    _print_bench(bench_sim(steps=steps), as_json)
+    _print_bench(bench_sim(steps=steps, controller=baseline_controller()), as_json)
 
 
 @bench.command("gp")
@@ -281,6 +319,18 @@ def bench_controller_cmd(as_json):
     from symgait.export.bench import bench_controller
 
     _print_bench(bench_controller(), as_json)
+
+
+@bench.command("evolve")
+@click.option("--population", type=click.IntRange(min=2), default=8, show_default=True)
+@click.option("--generations", type=click.IntRange(min=2), default=3, show_default=True)
+@click.option("--duration", type=float, default=4.0, show_default=True, help="Simulated seconds per episode.")
+@click.option("--json", "as_json", is_flag=True)
+def bench_evolve_cmd(population, generations, duration, as_json):
+    """Share of a generation spent outside evaluations, and the 2-worker speed-up over serial."""
+    from symgait.evolution.bench import bench_evolve
+
+    _print_bench(bench_evolve(population=population, generations=generations, duration=duration), as_json)
 
 
 def main(argv=None) -> int:

@@ -37,11 +37,13 @@ class StudyConfig:
 
     results_dir: Path = Path("results")
     seeds: int = 3
-    population: int = 30
-    generations: int = 15
+    population: int = 20
+    generations: int = 10
     episode: float = 10.0          # s per evaluation episode during evolution
     evaluation: float = 30.0       # s per episode when comparing controllers
     workers: int | None = None
+    seed_baseline: bool = True     # evolutions start from a population holding the hand-tuned CPG
+    slope_seeds: int = 2           # seeds of the (three times costlier) evolutions on the slope task
 
     @property
     def runs_dir(self) -> Path:
@@ -61,7 +63,8 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
             resume_run(run_dir, options=config.options(), progress=progress)
     else:
         settings = settings_from_preset(preset, population=config.population, generations=config.generations,
-                                        seed=seed, feedback=feedback, duration=config.episode)
+                                        seed=seed, feedback=feedback, duration=config.episode,
+                                        seed_with_baseline=config.seed_baseline)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)
@@ -71,13 +74,17 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
     return run_dir
 
 
+def _seeds(config: StudyConfig, kind: str) -> range:
+    return range(config.slope_seeds if kind == "slopefb" else config.seeds)
+
+
 def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None) -> dict[str, GaitSpec]:
     """name -> GaitSpec of the baseline and the best of every evolution of the given kinds."""
     from symgait.cpg import baseline_spec
 
     specs = {"baseline": baseline_spec()}
     for kind in kinds:
-        for seed in range(config.seeds):
+        for seed in _seeds(config, kind):
             spec, _ = gait_from_run(_evolved(config, kind, seed, progress), rank=1)
             specs[f"{kind}-s{seed}"] = replace(spec, name=f"{kind}-s{seed}")
     return specs
@@ -134,7 +141,8 @@ def _write(directory: Path, name: str, table: pd.DataFrame, command: str, config
     directory.mkdir(parents=True, exist_ok=True)
     csv, md = directory / f"{name}.csv", directory / f"{name}.md"
     atomic_write_text(csv, table.to_csv(index=False))
-    note = (f"Command: `{command}`  \nBudget: seeds 0..{config.seeds - 1}, population {config.population}, "
+    note = (f"Command: `{command}`  \nBudget: seeds 0..{config.seeds - 1} (slope task 0..{config.slope_seeds - 1}), "
+            f"population {config.population}, "
             f"{config.generations} generations, {config.episode:g} s evolution episodes, "
             f"{config.evaluation:g} s evaluation episodes.\n\n")
     atomic_write_text(md, note + markdown_table(table) + "\n")
@@ -142,8 +150,10 @@ def _write(directory: Path, name: str, table: pd.DataFrame, command: str, config
 
 
 def _command(experiment: str, config: StudyConfig) -> str:
-    return (f"symgait study {experiment} --seeds {config.seeds} --population {config.population} "
-            f"--generations {config.generations} --episode {config.episode:g} --evaluation {config.evaluation:g}")
+    return (f"symgait study {experiment} --seeds {config.seeds} --slope-seeds {config.slope_seeds} "
+            f"--population {config.population} "
+            f"--generations {config.generations} --episode {config.episode:g} --evaluation {config.evaluation:g}"
+            + ("" if config.seed_baseline else " --from-scratch"))
 
 
 def run_flat(config: StudyConfig, progress=None) -> list[Path]:
@@ -201,7 +211,7 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback",
 
 def run_slope_evolution(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 3: evolve with feedback on the slope task (its comparison is in run_slopes)."""
-    return [_evolved(config, "slopefb", seed, progress) for seed in range(config.seeds)]
+    return [_evolved(config, "slopefb", seed, progress) for seed in _seeds(config, "slopefb")]
 
 
 def run_course(config: StudyConfig, progress=None) -> list[Path]:

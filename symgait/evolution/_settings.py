@@ -72,7 +72,7 @@ def _gp(population: int, feedback: bool) -> GPConfig:
 
 # name -> (task name, task overrides, population, generations, feedback)
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0}, 24, 10, False),
+    "quick": ("flat", {"duration": 12.0}, 32, 10, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),
@@ -100,6 +100,12 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
             raise SettingsError(f"--slope must be within +/-30 degrees, got {slope}")
         overrides["slopes"] = (float(slope),)
         overrides["course"] = None
+    if seed_with_baseline:
+        # The seeded CPG must run as hand-tuned: its crouch and lean become the task's posture.
+        from symgait.cpg import baseline_spec
+
+        overrides["posture"] = dict(baseline_spec().posture)
+        overrides.setdefault("stride_duration", baseline_spec().stride_duration)
     try:
         task = make_task(task_name, **overrides)
         gp = _gp(population or pop, fb if feedback is None else feedback)

@@ -1,0 +1,40 @@
+"""``bench evolve``: what a generation costs besides its evaluations, and the process pool's speed-up.
+
+Runs the same small seeded evolution (real DART episodes) twice, in-process and on a pool of two
+workers, in temporary run directories. overhead_share is, over the pool run's generations after
+the first (whose time includes starting the workers), the share of each generation's wall time
+spent outside the evaluation map: variation, selection, bookkeeping, checkpoint and history writes.
+speedup_2_workers is the serial run's evaluation time over the pool run's, for those generations.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+__all__ = ["bench_evolve"]
+
+
+def bench_evolve(*, population: int = 8, generations: int = 3, duration: float = 4.0, seed: int = 0) -> dict:
+    from ._run import EvaluatorOptions, read_history_records, start_run
+    from ._settings import settings_from_preset
+
+    settings = settings_from_preset("quick", population=population, generations=generations,
+                                    duration=duration, seed=seed)
+    runs = {}
+    with tempfile.TemporaryDirectory(prefix="symgait-bench-") as tmp:
+        for label, workers in (("serial", 0), ("pool", 2)):
+            state = start_run(settings, Path(tmp) / label, options=EvaluatorOptions(workers=workers))
+            runs[label] = read_history_records(state.run_dir, state.engine.generation)[1:]
+    pool, serial = runs["pool"], runs["serial"]
+    wall = sum(r["wall_seconds"] for r in pool)
+    evaluation = sum(r["evaluation_seconds"] for r in pool)
+    serial_eval = sum(r["evaluation_seconds"] for r in serial)
+    return {
+        "overhead_share": (wall - evaluation) / wall if wall > 0 else None,
+        "speedup_2_workers": serial_eval / evaluation if evaluation > 0 else None,
+        "generation_wall_s": wall / len(pool) if pool else None,
+        "outside_evaluation_s_per_generation": (wall - evaluation) / len(pool) if pool else None,
+        "evaluations_measured": sum(r["evaluations"] for r in pool),
+        "population": population, "episode_s": duration,
+    }
