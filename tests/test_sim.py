@@ -313,7 +313,7 @@ def test_bench_sim_reports_the_keys():
 
 @pytest.mark.parametrize("sabotage, reason", [
     ("nan", "state blew up: non-finite positions"),
-    ("speed", "state blew up: a speed above"),
+    ("speed", "state blew up: generalized velocity norm above"),
     ("away", "robot left the world"),
 ])
 def test_a_blown_up_state_ends_the_episode_invalid(sabotage, reason):

@@ -8,7 +8,7 @@ the observation at that instant, and its targets hold until the next call. Out-o
 clamped to the joint limits (as the MX-28 firmware clamps goal positions); the fraction of control
 ticks with a clamped target is reported. A controller that raises, or returns a non-finite value or
 not 20 numbers, ends the episode with ``invalid`` set; so does a state that blows up (non-finite
-positions, joint or body speeds above 200 rad/s or m/s, the torso leaving the world). ``run_episode``
+positions, a generalized velocity vector longer than 200 (rad/s, m/s), the torso leaving the world). ``run_episode``
 never raises for these, and every episode is bounded by its fixed number of physics steps.
 """
 
@@ -174,7 +174,8 @@ class _Episode:
         self.dt = config.time_step
         self.steps_per_control = config.steps_per_control
         self.n_ticks = max(1, int(math.ceil(duration / config.control_period - 1e-9)))
-        self.states = None       # a list: record (positions, velocities, targets) at every control tick
+        self.clock = None        # bench_sim sets a clock to time world.step() inside the episode
+        self.physics_time = 0.0
 
     def _initial_posture(self):
         controller = self.controller
@@ -205,16 +206,18 @@ class _Episode:
         extra_log = np.full((n_rows, len(_RECORD_EXTRA)), np.nan)
         t_log = np.full(n_rows, np.nan)
         obs = np.zeros(N_SENSORS)
-        work = np.zeros(skeleton.getNumDofs())
-        power = np.zeros(skeleton.getNumDofs())
+        n_dofs = skeleton.getNumDofs()
+        work = 0.0
+        q_log = np.zeros((self.steps_per_control + 1, n_dofs))
+        impulse_log = np.zeros((self.steps_per_control, n_dofs))
         fell, fall_time, clamped = False, None, 0
         steps_per_control, dt, control_period = self.steps_per_control, self.dt, config.control_period
         x_min, x_max = terrain.xs[0] + 0.5, terrain.xs[-1] - 0.5
-        controller, states = self.controller, self.states
+        controller, clock, physics_time = self.controller, self.clock, 0.0
         targets = servos.targets
-        step, apply = world.step, servos.apply
-        impulses, velocities = skeleton.getJointConstraintImpulses, skeleton.getVelocities
-        multiply, absolute, add = np.multiply, np.abs, np.add
+        step, positions, set_commands = world.step, skeleton.getPositions, skeleton.setCommands
+        impulses, minimum, maximum = skeleton.getJointConstraintImpulses, np.minimum, np.maximum
+        kp, vmax = servos.kp, servos.vmax
 
         row = 0
         ticks_done = 0
@@ -251,30 +254,51 @@ class _Episode:
                 clamped += 1
             servos.set_targets(targets)
             target_log[row - 1] = targets
-            if states is not None:  # the benchmark replays these on a bare world
-                states.append((skeleton.getPositions(), skeleton.getVelocities(), targets))
-            for _ in range(steps_per_control):
-                apply()
-                step()
-                multiply(impulses(), velocities(), out=power)
-                absolute(power, out=power)
-                add(work, power, out=work)
+            # The servo law, inlined from Servos.apply (the same expression), and the positions
+            # and servo impulses of every step for the energy: DART integrates q += dt * qdot,
+            # so |tau qdot| dt = |impulse * (q_after - q_before)| / dt, one numpy pass per tick.
+            kp_targets = servos.kp_targets
+            if clock is None:
+                for i in range(steps_per_control):
+                    q = positions()
+                    q_log[i] = q
+                    command = kp_targets - kp * q
+                    minimum(command, vmax, out=command)
+                    maximum(command, -vmax, out=command)
+                    set_commands(command)
+                    step()
+                    impulse_log[i] = impulses()
+            else:  # the benchmark's copy of the loop above: also times world.step() alone
+                for i in range(steps_per_control):
+                    q = positions()
+                    q_log[i] = q
+                    command = kp_targets - kp * q
+                    minimum(command, vmax, out=command)
+                    maximum(command, -vmax, out=command)
+                    set_commands(command)
+                    start = clock()
+                    step()
+                    physics_time += clock() - start
+                    impulse_log[i] = impulses()
+            q_log[steps_per_control] = positions()
+            work += float(np.abs(impulse_log * (q_log[1:] - q_log[:-1])).sum())
             ticks_done += 1
 
+        self.physics_time = physics_time
         n = row
         duration = ticks_done * steps_per_control * dt
         return self._result(t_log[:n], obs_log[:n], target_log[:n], extra_log[:n], fell, fall_time,
-                            invalid, duration, float(work.sum()), clamped, ticks_done, yaw_start, sensors.yaw,
+                            invalid, duration, work / dt, clamped, ticks_done, yaw_start, sensors.yaw,
                             model.mass)
 
     @staticmethod
     def _blown_up(sensors, terrain, x_min, x_max):
-        top_speed = sensors.top_speed
-        if not (top_speed < MAX_SPEED and math.isfinite(sensors.state_sum)):
-            if not math.isfinite(top_speed):
+        speed = sensors.speed
+        if not (speed < MAX_SPEED and math.isfinite(sensors.state_sum)):
+            if not math.isfinite(speed):
                 return "state blew up: non-finite velocities"
-            if top_speed >= MAX_SPEED:
-                return f"state blew up: a speed above {MAX_SPEED:g} rad/s or m/s"
+            if speed >= MAX_SPEED:
+                return f"state blew up: generalized velocity norm above {MAX_SPEED:g}"
             return "state blew up: non-finite positions"
         x, y, z = sensors.torso_position
         if not (x_min < x < x_max and -_WORLD_HALF_WIDTH < y < _WORLD_HALF_WIDTH

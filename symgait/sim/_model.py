@@ -107,8 +107,10 @@ def load_robot(*, friction: float = 1.0, name: str = "darwin_op") -> RobotModel:
         body = skeleton.getBodyNode(b)
         for s in range(body.getNumShapeNodes()):
             node = body.getShapeNode(s)
-            aspect = node.getDynamicsAspect() or node.createDynamicsAspect()
-            aspect.setFrictionCoeff(friction)
+            # DART's URDF loader gives collision shapes a dynamics aspect; visual ones need none.
+            if node.getCollisionAspect() is not None:
+                aspect = node.getDynamicsAspect() or node.createDynamicsAspect()
+                aspect.setFrictionCoeff(friction)
     lower26 = np.full(ROOT_DOFS + N_JOINTS, -np.inf)
     upper26 = np.full(ROOT_DOFS + N_JOINTS, np.inf)
     lower26[dof_of_joint] = skeleton.getPositionLowerLimits()[dof_of_joint]

@@ -58,8 +58,11 @@ class _Foot:
         self.cx, self.cy = (float(v) for v in sole.center)
         self.hx, self.hy = (float(v) for v in sole.half)
         self.reach_x, self.reach_y = self.hx + _XY_MARGIN, self.hy + _XY_MARGIN
+        self.inv_x, self.inv_y = 0.5 / self.hx, 0.5 / self.hy
         self.z = float(sole.z)
         self.corners = [tuple(float(v) for v in c) for c in sole.corners]
+        # Horizontal reach of the corners from the sole centre (any foot orientation).
+        self.radius = math.hypot(self.hx, self.hy) + 1e-6
 
 
 class Sensors:
@@ -69,15 +72,16 @@ class Sensors:
         self._skeleton = model.skeleton
         self._world = world
         self._height = terrain.height_at
+        self._planar = terrain.plane_under
         self._torso = model.torso
         self._feet = (model.feet["l"], model.feet["r"])
         self._soles = (_Foot(model.soles["l"]), _Foot(model.soles["r"]))
         self._dofs = model.dof_of_joint
         self._rate = 1.0 / control_period
         self._inv_weight = 1.0 / (model.mass * GRAVITY)
-        self._gravity = np.array([0.0, 0.0, -GRAVITY])
-        self._v_imu = np.zeros(3)
+        self._v_imu = (0.0, 0.0, 0.0)
         self.com_start = np.zeros(3)
+        self._com_start = (0.0, 0.0, 0.0)
         # Latest values the episode runner and the tests read besides the observation.
         self.com = np.zeros(3)
         self.yaw = 0.0
@@ -86,63 +90,70 @@ class Sensors:
         self.sole_centers = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         self.force_total = 0.0
         self.state_sum = 0.0
-        self.top_speed = 0.0
+        self.speed = 0.0
         self.contacts = []  # (point, normal force, foot: 0 left, 1 right, -1 another body)
 
     def start(self) -> None:
         """Call once the robot is placed: the start CoM and the accelerometer's reference velocity."""
         self.com_start = np.array(self._skeleton.getCOM())
-        self._v_imu = np.array(self._torso.getLinearVelocity(ACCELEROMETER_OFFSET))
+        self._com_start = tuple(self.com_start.tolist())
+        self._v_imu = tuple(self._torso.getLinearVelocity(ACCELEROMETER_OFFSET).tolist())
 
     def read(self, obs: np.ndarray) -> np.ndarray:
         """Fill ``obs`` (length N_SENSORS) from the current world state and return it."""
         skeleton, torso = self._skeleton, self._torso
         # getTransform() (world by default) is 3x cheaper than getWorldTransform() in dartpy.
-        pose = torso.getTransform().matrix()
-        Rt = pose[:3, :3].T
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = pose[:3, :3].tolist()
-        self.torso_position = tuple(pose[:3, 3].tolist())
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = torso.getTransform().matrix().tolist()
+        self.torso_position = (px, py, pz)
         # ZYX Euler angles (yaw, pitch, roll) of the torso.
         yaw = math.atan2(r10, r00)
-        obs[_ROLL] = math.atan2(r21, r22)
-        obs[_ROLL + 1] = math.asin(max(-1.0, min(1.0, -r20)))
         self.yaw = yaw
         self.tilt = math.acos(max(-1.0, min(1.0, r22)))
-        obs[_GYRO:_GYRO + 3] = Rt @ torso.getAngularVelocity()
-        v_imu = torso.getLinearVelocity(ACCELEROMETER_OFFSET)
-        obs[_ACC:_ACC + 3] = Rt @ ((v_imu - self._v_imu) * self._rate - self._gravity)
-        self._v_imu = v_imu
+        wx, wy, wz = torso.getAngularVelocity().tolist()
+        vx, vy, vz = torso.getLinearVelocity(ACCELEROMETER_OFFSET).tolist()
+        ux, uy, uz = self._v_imu
+        self._v_imu = (vx, vy, vz)
+        rate = self._rate
+        ax, ay, az = (vx - ux) * rate, (vy - uy) * rate, (vz - uz) * rate + GRAVITY
+        # World vectors into the torso frame: R^T v.
+        obs[_ROLL:_ACC + 3] = (
+            math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))),
+            r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz,
+            r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az, r02 * ax + r12 * ay + r22 * az)
 
         com = skeleton.getCOM()
         self.com = com
         cx, cy, cz = com.tolist()
         self._read_feet(obs, cx, cy, yaw)
-        obs[_COM] = cx - self.com_start[0]
-        obs[_COM + 1] = cy - self.com_start[1]
-        obs[_COM + 2] = cz - self._height(cx)
+        obs[_COM:_COM + 3] = (cx - self._com_start[0], cy - self._com_start[1], cz - self._height(cx))
         positions = skeleton.getPositions()
         obs[_Q0:] = positions[self._dofs]
-        # For the episode's blow-up check: the sum is finite only if every entry is.
+        # For the episode's blow-up check: a sum (and a dot product) is finite only if every entry is.
         velocities = skeleton.getVelocities()
         self.state_sum = float(positions.sum())
-        self.top_speed = max(float(velocities.max()), -float(velocities.min()))
+        self.speed = math.sqrt(float(velocities @ velocities))
         return obs
 
     def _read_feet(self, obs, com_x, com_y, yaw) -> None:
-        height = self._height
+        height, planar = self._height, self._planar
         frames = []
         for k, (foot, sole) in enumerate(zip(self._feet, self._soles)):
             (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = foot.getTransform().matrix().tolist()
             frames.append((r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz))
-            # Clearance: lowest sole corner above the terrain beneath it.
-            lowest = math.inf
-            for x, y, z in sole.corners:
-                wx = ox + r00 * x + r01 * y + r02 * z
-                lowest = min(lowest, oz + r20 * x + r21 * y + r22 * z - height(wx))
-            obs[_CLEAR + k] = lowest
             x, y, z = sole.cx, sole.cy, sole.z
-            self.sole_centers[k] = (ox + r00 * x + r01 * y + r02 * z, oy + r10 * x + r11 * y + r12 * z,
-                                    oz + r20 * x + r21 * y + r22 * z)
+            centre_x = ox + r00 * x + r01 * y + r02 * z
+            self.sole_centers[k] = (centre_x, oy + r10 * x + r11 * y + r12 * z, oz + r20 * x + r21 * y + r22 * z)
+            # Clearance: lowest sole corner above the terrain beneath it. Where the ground is one
+            # plane z = z0 + g x under the whole sole, that is min(corner z - g corner x) - z0.
+            plane = planar(centre_x, sole.radius)
+            if plane is not None:
+                z0, g = plane
+                a, b, c = r20 - g * r00, r21 - g * r01, r22 - g * r02
+                obs[_CLEAR + k] = (min([a * x + b * y + c * z for x, y, z in sole.corners])
+                                   + oz - g * ox - z0)
+            else:
+                obs[_CLEAR + k] = min([oz + r20 * x + r21 * y + r22 * z - height(ox + r00 * x + r01 * y + r02 * z)
+                                       for x, y, z in sole.corners])
 
         # Per foot: moments F = sum f, B = sum f u, C = sum f v, A = sum f u v of the normal forces,
         # u = 1 at the front edge and v = 1 at the left edge (bilinear corner weights).
@@ -164,9 +175,12 @@ class Sensors:
                 lx = r00 * dx + r10 * dy + r20 * dz - sole.cx
                 ly = r01 * dx + r11 * dy + r21 * dz - sole.cy
                 lz = r02 * dx + r12 * dy + r22 * dz
-                if abs(lx) <= sole.reach_x and abs(ly) <= sole.reach_y and abs(lz - sole.z) <= _Z_MARGIN:
-                    u = min(1.0, max(0.0, 0.5 + lx / (2.0 * sole.hx)))
-                    v = min(1.0, max(0.0, 0.5 + ly / (2.0 * sole.hy)))
+                if -sole.reach_x <= lx <= sole.reach_x and -sole.reach_y <= ly <= sole.reach_y \
+                        and -_Z_MARGIN <= lz - sole.z <= _Z_MARGIN:
+                    u = 0.5 + lx * sole.inv_x
+                    u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+                    v = 0.5 + ly * sole.inv_y
+                    v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
                     m = moments[k]
                     m[0] += fn
                     m[1] += fn * u

@@ -17,22 +17,27 @@ __all__ = ["Servos", "clamp_targets"]
 
 
 class Servos:
-    """Holds the targets in skeleton DOF order and writes the velocity commands."""
+    """Holds the targets in skeleton DOF order and writes the velocity commands.
+
+    The law is evaluated as ``kp * q_target - kp * q`` so that ``kp * q_target`` is computed once per
+    target change; ``apply`` and the episode's inlined copy of it must use the same expression.
+    """
 
     def __init__(self, model, *, kp: float, velocity_limit: float):
         n = model.n_dofs
         self._skeleton = model.skeleton
         self._dof_of_joint = model.dof_of_joint
         # kp is 0 on the free root joint (its "command" is a force; it must stay 0).
-        self._kp = np.zeros(n)
-        self._kp[model.dof_of_joint] = kp
-        self._vmax = float(velocity_limit)
+        self.kp = np.zeros(n)
+        self.kp[model.dof_of_joint] = kp
+        self.vmax = float(velocity_limit)
         self._targets = np.zeros(n)
-        self._error = np.zeros(n)
+        self.kp_targets = np.zeros(n)
 
     def set_targets(self, q20: np.ndarray) -> None:
         """Targets in JOINT_NAMES order, already finite and within the joint limits."""
         self._targets[self._dof_of_joint] = q20
+        self.kp_targets = self.kp * self._targets
 
     @property
     def targets(self) -> np.ndarray:
@@ -40,13 +45,11 @@ class Servos:
 
     def apply(self) -> None:
         """Write this physics step's velocity commands (call before every ``world.step()``)."""
-        error = self._error
-        np.subtract(self._targets, self._skeleton.getPositions(), out=error)
-        np.multiply(error, self._kp, out=error)
+        command = self.kp_targets - self.kp * self._skeleton.getPositions()
         # minimum/maximum: np.clip's Python wrapper costs more than the arithmetic here.
-        np.minimum(error, self._vmax, out=error)
-        np.maximum(error, -self._vmax, out=error)
-        self._skeleton.setCommands(error)
+        np.minimum(command, self.vmax, out=command)
+        np.maximum(command, -self.vmax, out=command)
+        self._skeleton.setCommands(command)
 
 
 def clamp_targets(q20: np.ndarray) -> np.ndarray:

@@ -143,6 +143,15 @@ class Terrain:
         i = bisect_right(xs, x) - 1
         return self._z[i] + (x - xs[i]) * self._grade[i]
 
+    def plane_under(self, x: float, radius: float):
+        """(z0, grade) of the ground plane z = z0 + grade x if one segment spans x +/- radius, else None."""
+        xs = self._x
+        i = bisect_right(xs, x) - 1
+        if i < 0 or i >= len(xs) - 1 or not (xs[i] <= x - radius and x + radius <= xs[i + 1]):
+            return None
+        g = self._grade[i]
+        return self._z[i] - g * xs[i], g
+
     def slope_at(self, x: float) -> float:
         """Slope angle (rad) of the segment under x (the later one at a breakpoint)."""
         i = int(np.clip(np.searchsorted(self.xs, x, side="right") - 1, 0, len(self.xs) - 2))

@@ -1,19 +1,20 @@
 """``bench sim``: the cost of an episode step against a bare ``world.step()``, measured in one run.
 
-* episode_step_us: CPU time of a whole episode as ``run_episode`` runs it (world build, placement,
-  the servo law and energy every step, sensors, checks and the controller at the control rate,
-  records and metrics) divided by its physics steps;
-* bare_step_us: CPU time of a bare ``world.step()`` (no Python between steps) on the same model,
-  the same number of steps and the same states: a fresh world is set to the episode's state at
-  every control tick, given that tick's servo velocity commands once, and stepped
-  ``steps_per_control`` times keeping them (``world.step(False)``). So a walking controller is
-  compared with walking contacts and active servos: DART's constraint solve costs more with
-  non-zero servo commands, and a standing world would understate the physics;
-* ratio = episode_step_us / bare_step_us;
-* realtime_factor: simulated seconds per wall-clock second of the episode (episode_wall_step_us).
+The episode runs as ``run_episode`` runs it (world build, placement, the servo law and the energy
+integral every physics step, sensors, checks and the controller at the control rate, records and
+metrics), except that each ``world.step()`` call is also timed on its own. So, on the same model,
+the same number of steps and the very same physics (walking contacts for a walking controller,
+moving servos: both change DART's cost):
 
-Costs are CPU time (``time.process_time``), not wall time: on a shared machine other processes
-stretch wall time but not our CPU time. Each figure is the minimum over ``repeats`` runs.
+* bare_step_us: mean wall time of ``world.step()`` alone;
+* episode_step_us: wall time of the whole episode divided by its physics steps (the two clock
+  reads per step are counted in it);
+* ratio = episode_step_us / bare_step_us: what Python around the physics costs;
+* realtime_factor: simulated seconds per wall-clock second of the episode.
+
+Both figures come from the same time window, so load from other processes falls on them in
+proportion and the ratio stays meaningful on a shared machine; the result is the repeat with the
+median ratio.
 """
 
 from __future__ import annotations
@@ -51,30 +52,13 @@ class StandingController:
 
 
 def _episode(config: WorldConfig, controller, steps: int):
-    wall, cpu = time.perf_counter(), time.process_time()
+    start = time.perf_counter()
     episode = _Episode(Simulation(config), controller, steps * config.time_step, 0.5, True)
-    episode.states = []
+    episode.clock = time.perf_counter
     result = episode.run()
-    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    wall = time.perf_counter() - start
     done = max(1, round(result.duration / config.time_step))
-    return cpu / done, wall / done, episode.states, result
-
-
-def _bare(config: WorldConfig, states) -> float:
-    sim = Simulation(config)
-    skeleton, world, n = sim.model.skeleton, sim.world, config.steps_per_control
-    servos = sim.servos
-    elapsed = 0.0
-    for positions, velocities, targets in states:
-        skeleton.setPositions(positions)
-        skeleton.setVelocities(velocities)
-        servos.set_targets(targets)
-        servos.apply()
-        start = time.process_time()
-        for _ in range(n):
-            world.step(False)  # False: keep this tick's servo commands for all its steps
-        elapsed += time.process_time() - start
-    return elapsed / max(1, n * len(states))
+    return wall / done, episode.physics_time / done, result
 
 
 def bench_sim(*, steps: int = 4000, repeats: int = 3, controller=None,
@@ -90,20 +74,16 @@ def bench_sim(*, steps: int = 4000, repeats: int = 3, controller=None,
     config = config or WorldConfig()
     controller = controller if controller is not None else StandingController()
     _check_controller(controller)
-    episode, wall, bare = [], [], []
-    result = None
+    runs = []
     for _ in range(repeats):
-        cpu, w, states, result = _episode(config, controller, steps)
-        episode.append(cpu)
-        wall.append(w)
-        bare.append(_bare(config, states))
-    episode_s, bare_s = min(episode), min(bare)
+        episode_s, bare_s, result = _episode(config, controller, steps)
+        runs.append((episode_s / bare_s, episode_s, bare_s, result))
+    ratio, episode_s, bare_s, result = sorted(runs, key=lambda r: r[0])[len(runs) // 2]
     return {
         "bare_step_us": bare_s * 1e6,
         "episode_step_us": episode_s * 1e6,
-        "ratio": episode_s / bare_s,
-        "realtime_factor": config.time_step / min(wall),
-        "episode_wall_step_us": min(wall) * 1e6,
+        "ratio": ratio,
+        "realtime_factor": config.time_step / episode_s,
         "steps": steps,
         "repeats": repeats,
         "episode_fell": bool(result.fell),
