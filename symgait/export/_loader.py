@@ -157,11 +157,14 @@ class CController:
         self._init(self._state_ptr)
 
     def step(self, t, observation) -> np.ndarray:
-        obs = self._obs
-        if len(observation) < N_SENSORS:
-            raise ValueError(f"observation has {len(observation)} values; the controller reads "
-                             f"{N_SENSORS} (symgait.sensors.SENSOR_NAMES)")
-        obs[:] = observation[:N_SENSORS]
+        n = len(observation)
+        if n == N_SENSORS:
+            self._obs[:] = observation
+        elif n > N_SENSORS:
+            self._obs[:] = observation[:N_SENSORS]
+        else:
+            raise ValueError(f"observation has {n} values; the controller reads {N_SENSORS} "
+                             "(symgait.sensors.SENSOR_NAMES)")
         self._step(self._state_ptr, t, self._obs_ptr, self._out_ptr)
         return self._out.copy()
 
