@@ -235,6 +235,34 @@ def export(lang, what, rank, out_dir):
         click.echo(str(path))
 
 
+# ----------------------------------------------------------------------------- replay
+@cli.command()
+@click.argument("what")
+@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Animation file: .gif or .html (self-contained page).")
+@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@click.option("--slope", type=float, default=0.0, show_default=True)
+@click.option("--course", default=None)
+@click.option("--duration", type=float, default=10.0, show_default=True)
+@click.option("--fps", type=float, default=20.0, show_default=True)
+def replay(what, out_file, rank, slope, course, duration, fps):
+    """Animate a gait (side and front view): best, a run, an exported controller or a gait file."""
+    from symgait.replay import ReplayError, replay as make_replay
+    from symgait.resolve import ResolveError, resolve_controller
+
+    world = _world_config(slope=slope, course=course)
+    if not (duration > 0 and math.isfinite(duration)):
+        raise CLIError(f"--duration must be a positive number of seconds, got {duration}")
+    if out_file.suffix.lower() not in (".gif", ".html"):
+        raise CLIError(f"--out must end in .gif or .html, got {out_file.name!r}")
+    try:
+        controller, label = resolve_controller(what, rank=rank)
+        path = make_replay(controller, world, duration, out_file, fps=fps, title=label)
+    except (ResolveError, ReplayError) as exc:
+        raise CLIError(str(exc)) from None
+    click.echo(f"wrote {path}")
+
+
 # ----------------------------------------------------------------------------- study
 @cli.command()
 @click.argument("experiment", type=click.Choice(["flat", "slopes", "slope-evolve", "course", "functional", "all"]))

@@ -66,3 +66,16 @@ def test_export_genome_with_unknown_operator_is_rejected(tmp_path):
     proc = symgait("export", "--lang", "python", path, "--out", tmp_path / "out")
     assert proc.returncode == 2 and "unknown operator" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_replay_writes_an_animation(tmp_path):
+    gif = tmp_path / "walk.gif"
+    proc = symgait("replay", "baseline", "--out", gif, "--duration", "1.5", "--fps", "5")
+    assert proc.returncode == 0, proc.stderr
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    html = tmp_path / "walk.html"
+    proc = symgait("replay", "baseline", "--out", html, "--duration", "1", "--fps", "4")
+    assert proc.returncode == 0, proc.stderr
+    assert "<script" in html.read_text()
+    bad = symgait("replay", "baseline", "--out", tmp_path / "walk.mp4")
+    assert bad.returncode == 2 and ".gif or .html" in bad.stderr
