@@ -5,7 +5,7 @@ Nothing here imports the GP: a controller is any object with ``reset()`` and
 """
 
 from ._episode import MAX_DURATION, EpisodeResult, Simulation, run_episode
-from ._metrics import LIFT_OFF, TOUCH_DOWN
+from ._metrics import LIFT_OFF, TOUCH_DOWN, GaitEvents, gait_events
 from ._model import RobotModel, load_robot, urdf_path
 from ._placement import place_robot
 from ._sensors import Sensors, neutral_observation
@@ -16,4 +16,5 @@ __all__ = [
     "WorldConfig", "Course", "COURSES", "ConfigError", "Terrain", "terrain_of", "build_world",
     "RobotModel", "load_robot", "urdf_path", "place_robot", "Servos", "Sensors", "neutral_observation",
     "EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "LIFT_OFF", "TOUCH_DOWN",
+    "GaitEvents", "gait_events",
 ]

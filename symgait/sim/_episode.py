@@ -123,8 +123,10 @@ def _targets_or_reason(raw, t: float):
 class Simulation:
     """A world for one configuration, reusable across episodes (for evaluation workers).
 
-    Each ``run`` starts from the same state: the world is rebuilt from the URDF (about 3 ms), which
-    makes every episode bit-identical to one in a fresh process.
+    Each ``run`` starts from the same state: the world is rebuilt from the URDF text (about 2.5 ms of
+    CPU, under 0.1 % of a 10 s episode), so every episode is bit-identical to one in a fresh world.
+    (Resetting the old world instead gave identical results in a trial, but a rebuild cannot carry
+    state over by construction, and saves nothing that matters.)
     """
 
     def __init__(self, config: WorldConfig | None = None):
@@ -137,7 +139,7 @@ class Simulation:
 
     def _build(self) -> None:
         config = self.config
-        self.model = load_robot(friction=config.friction)
+        self.model = load_robot(friction=config.friction, velocity_limit=config.velocity_limit)
         self.world, self.terrain = build_world(config, self.model.skeleton)
         self.servos = Servos(self.model, kp=config.kp, velocity_limit=config.velocity_limit)
         self.sensors = Sensors(self.model, self.world, self.terrain, control_period=config.control_period)
@@ -216,8 +218,7 @@ class _Episode:
         controller, clock, physics_time = self.controller, self.clock, 0.0
         targets = servos.targets
         step, positions, set_commands = world.step, skeleton.getPositions, skeleton.setCommands
-        impulses, minimum, maximum = skeleton.getJointConstraintImpulses, np.minimum, np.maximum
-        kp, vmax = servos.kp, servos.vmax
+        impulses, kp = skeleton.getJointConstraintImpulses, servos.kp
 
         row = 0
         ticks_done = 0
@@ -250,11 +251,12 @@ class _Episode:
             if q is None:
                 break
             targets = np.minimum(np.maximum(q, LOWER), UPPER)
-            if not np.array_equal(targets, q):
+            if (targets != q).any():
                 clamped += 1
             servos.set_targets(targets)
             target_log[row - 1] = targets
-            # The servo law, inlined from Servos.apply (the same expression), and the positions
+            # The servo law, inlined from Servos.apply (the same expression; DART clips it to the
+            # velocity limits), and the positions
             # and servo impulses of every step for the energy: DART integrates q += dt * qdot,
             # so |tau qdot| dt = |impulse * (q_after - q_before)| / dt, one numpy pass per tick.
             kp_targets = servos.kp_targets
@@ -262,20 +264,14 @@ class _Episode:
                 for i in range(steps_per_control):
                     q = positions()
                     q_log[i] = q
-                    command = kp_targets - kp * q
-                    minimum(command, vmax, out=command)
-                    maximum(command, -vmax, out=command)
-                    set_commands(command)
+                    set_commands(kp_targets - kp * q)
                     step()
                     impulse_log[i] = impulses()
             else:  # the benchmark's copy of the loop above: also times world.step() alone
                 for i in range(steps_per_control):
                     q = positions()
                     q_log[i] = q
-                    command = kp_targets - kp * q
-                    minimum(command, vmax, out=command)
-                    maximum(command, -vmax, out=command)
-                    set_commands(command)
+                    set_commands(kp_targets - kp * q)
                     start = clock()
                     step()
                     physics_time += clock() - start

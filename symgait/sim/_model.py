@@ -14,7 +14,7 @@ import dartpy as dart
 import numpy as np
 
 from symgait.paths import models_dir
-from symgait.robot import EFFORT, JOINT_NAMES, N_JOINTS, load_params
+from symgait.robot import EFFORT, JOINT_NAMES, N_JOINTS, VELOCITY, load_params
 
 __all__ = ["RobotModel", "load_robot", "urdf_path", "ROOT_DOFS", "TORSO", "FEET", "Sole"]
 
@@ -84,8 +84,13 @@ class RobotModel:
         return self.skeleton.getPositions()[self.dof_of_joint]
 
 
-def load_robot(*, friction: float = 1.0, name: str = "darwin_op") -> RobotModel:
-    """A fresh skeleton: floating root, 20 SERVO joints capped at +/-EFFORT, given sole friction."""
+def load_robot(*, friction: float = 1.0, velocity_limit: float = VELOCITY,
+               name: str = "darwin_op") -> RobotModel:
+    """A fresh skeleton: floating root, 20 SERVO joints capped at +/-EFFORT and +/-velocity_limit.
+
+    DART clips a SERVO joint's velocity command to the joint's velocity limits, so the speed cap
+    of the servo law costs nothing in Python.
+    """
     loader = dart.utils.DartLoader()
     options = loader.getOptions()
     options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FLOATING
@@ -103,6 +108,8 @@ def load_robot(*, friction: float = 1.0, name: str = "darwin_op") -> RobotModel:
         joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)
         joint.setForceLowerLimit(0, -EFFORT)
         joint.setForceUpperLimit(0, EFFORT)
+        joint.setVelocityLowerLimit(0, -velocity_limit)
+        joint.setVelocityUpperLimit(0, velocity_limit)
     for b in range(skeleton.getNumBodyNodes()):
         body = skeleton.getBodyNode(b)
         for s in range(body.getNumShapeNodes()):

@@ -76,6 +76,10 @@ class Sensors:
         self._torso = model.torso
         self._feet = (model.feet["l"], model.feet["r"])
         self._soles = (_Foot(model.soles["l"]), _Foot(model.soles["r"]))
+        # Sole rectangles (both soles have one size) in u, v coordinates, widened by the margin.
+        sole = self._soles[0]
+        self._u_lo, self._u_hi = -_XY_MARGIN * sole.inv_x, 1.0 + _XY_MARGIN * sole.inv_x
+        self._v_lo, self._v_hi = -_XY_MARGIN * sole.inv_y, 1.0 + _XY_MARGIN * sole.inv_y
         self._dofs = model.dof_of_joint
         self._rate = 1.0 / control_period
         self._inv_weight = 1.0 / (model.mass * GRAVITY)
@@ -136,13 +140,21 @@ class Sensors:
 
     def _read_feet(self, obs, com_x, com_y, yaw) -> None:
         height, planar = self._height, self._planar
-        frames = []
+        # Per foot, the affine maps from a world point to its sole coordinates: u (0 at the rear
+        # edge, 1 at the front), v (0 right, 1 left) and w (height above the sole plane).
+        maps = []
         for k, (foot, sole) in enumerate(zip(self._feet, self._soles)):
             (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = foot.getTransform().matrix().tolist()
-            frames.append((r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz))
             x, y, z = sole.cx, sole.cy, sole.z
             centre_x = ox + r00 * x + r01 * y + r02 * z
             self.sole_centers[k] = (centre_x, oy + r10 * x + r11 * y + r12 * z, oz + r20 * x + r21 * y + r22 * z)
+            # local = R^T (p - o); u = 0.5 + (local_x - cx) / length, v likewise, w = local_z - z.
+            bx, by, bz = -(r00 * ox + r10 * oy + r20 * oz), -(r01 * ox + r11 * oy + r21 * oz), \
+                -(r02 * ox + r12 * oy + r22 * oz)
+            iu, iv = sole.inv_x, sole.inv_y
+            maps.append((r00 * iu, r10 * iu, r20 * iu, 0.5 + (bx - x) * iu,
+                         r01 * iv, r11 * iv, r21 * iv, 0.5 + (by - y) * iv,
+                         r02, r12, r22, bz - z))
             # Clearance: lowest sole corner above the terrain beneath it. Where the ground is one
             # plane z = z0 + g x under the whole sole, that is min(corner z - g corner x) - z0.
             plane = planar(centre_x, sole.radius)
@@ -155,9 +167,12 @@ class Sensors:
                 obs[_CLEAR + k] = min([oz + r20 * x + r21 * y + r22 * z - height(ox + r00 * x + r01 * y + r02 * z)
                                        for x, y, z in sole.corners])
 
-        # Per foot: moments F = sum f, B = sum f u, C = sum f v, A = sum f u v of the normal forces,
-        # u = 1 at the front edge and v = 1 at the left edge (bilinear corner weights).
-        moments = [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]
+        # Per foot: moments F = sum f, B = sum f u, C = sum f v, A = sum f u v of the normal forces
+        # (bilinear corner weights: front left = u v, front right = u (1 - v), ...).
+        lu0, lu1, lu2, lu3, lv0, lv1, lv2, lv3, lw0, lw1, lw2, lw3 = maps[0]
+        ru0, ru1, ru2, ru3, rv0, rv1, rv2, rv3, rw0, rw1, rw2, rw3 = maps[1]
+        u_lo, u_hi, v_lo, v_hi = self._u_lo, self._u_hi, self._v_lo, self._v_hi
+        lf = lb = lc = la = rf = rb = rc = ra = 0.0
         total = sx = sy = 0.0
         contacts = []
         for contact in self._world.getLastCollisionResult().getContacts():
@@ -169,40 +184,42 @@ class Sensors:
             sx += fn * px
             sy += fn * py
             owner = -1
-            for k, sole in enumerate(self._soles):
-                r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz = frames[k]
-                dx, dy, dz = px - ox, py - oy, pz - oz
-                lx = r00 * dx + r10 * dy + r20 * dz - sole.cx
-                ly = r01 * dx + r11 * dy + r21 * dz - sole.cy
-                lz = r02 * dx + r12 * dy + r22 * dz
-                if -sole.reach_x <= lx <= sole.reach_x and -sole.reach_y <= ly <= sole.reach_y \
-                        and -_Z_MARGIN <= lz - sole.z <= _Z_MARGIN:
-                    u = 0.5 + lx * sole.inv_x
-                    u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                    v = 0.5 + ly * sole.inv_y
-                    v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
-                    m = moments[k]
-                    m[0] += fn
-                    m[1] += fn * u
-                    m[2] += fn * v
-                    m[3] += fn * u * v
-                    owner = k
-                    break
+            u = lu0 * px + lu1 * py + lu2 * pz + lu3
+            v = lv0 * px + lv1 * py + lv2 * pz + lv3
+            w = lw0 * px + lw1 * py + lw2 * pz + lw3
+            if u_lo <= u <= u_hi and v_lo <= v <= v_hi and -_Z_MARGIN <= w <= _Z_MARGIN:
+                owner = 0
+            else:
+                u = ru0 * px + ru1 * py + ru2 * pz + ru3
+                v = rv0 * px + rv1 * py + rv2 * pz + rv3
+                w = rw0 * px + rw1 * py + rw2 * pz + rw3
+                if u_lo <= u <= u_hi and v_lo <= v <= v_hi and -_Z_MARGIN <= w <= _Z_MARGIN:
+                    owner = 1
+            if owner >= 0:
+                u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+                v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+                fu = fn * u
+                if owner == 0:
+                    lf += fn
+                    lb += fu
+                    lc += fn * v
+                    la += fu * v
+                else:
+                    rf += fn
+                    rb += fu
+                    rc += fn * v
+                    ra += fu * v
             contacts.append(((px, py, pz), fn, owner))
         self.contacts = contacts
         self.force_total = total
         s = self._inv_weight
-        for k, (f, b, c, a) in enumerate(moments):
-            obs[_LOAD + k] = f * s
-            i = _FSR + 4 * k
-            obs[i] = a * s                  # front left
-            obs[i + 1] = (b - a) * s        # front right
-            obs[i + 2] = (c - a) * s        # rear left
-            obs[i + 3] = (f - b - c + a) * s  # rear right
+        # load_l, load_r, then fl, fr, rl, rr of the left foot and of the right foot
+        obs[_LOAD:_LOAD + 10] = (lf * s, rf * s,
+                                 la * s, (lb - la) * s, (lc - la) * s, (lf - lb - lc + la) * s,
+                                 ra * s, (rb - ra) * s, (rc - ra) * s, (rf - rb - rc + ra) * s)
         if total > 1e-9:
             dx, dy = sx / total - com_x, sy / total - com_y
             cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
-            obs[_COP] = cos_yaw * dx + sin_yaw * dy
-            obs[_COP + 1] = -sin_yaw * dx + cos_yaw * dy
+            obs[_COP:_COP + 2] = (cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy)
         else:
-            obs[_COP] = obs[_COP + 1] = 0.0
+            obs[_COP:_COP + 2] = (0.0, 0.0)

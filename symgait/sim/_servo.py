@@ -1,10 +1,11 @@
 """The MX-28 position servo as DART SERVO actuators.
 
-DART's SERVO actuator takes a joint velocity command and solves it as a constraint whose force is
-capped at the joint's force limits (+/-2.5 N m here). A proportional velocity law on top,
-``qdot_cmd = clip(kp (q_target - q), -v_max, v_max)``, gives a position servo with the MX-28's torque
-and speed limits. It must run every physics step (``World.step()`` zeroes the commands), so it is
-one vectorised expression over the whole skeleton: per-joint Python calls would double a step's cost.
+DART's SERVO actuator takes a joint velocity command, clips it to the joint's velocity limits and
+solves it as a constraint whose force is capped at the joint's force limits (+/-2.5 N m here). A
+proportional velocity law on top, ``qdot_cmd = clip(kp (q_target - q), -v_max, v_max)``, gives a
+position servo with the MX-28's torque and speed limits. It must run every physics step
+(``World.step()`` zeroes the commands), so it is one vectorised expression over the whole skeleton:
+per-joint Python calls would double a step's cost.
 """
 
 from __future__ import annotations
@@ -45,11 +46,8 @@ class Servos:
 
     def apply(self) -> None:
         """Write this physics step's velocity commands (call before every ``world.step()``)."""
-        command = self.kp_targets - self.kp * self._skeleton.getPositions()
-        # minimum/maximum: np.clip's Python wrapper costs more than the arithmetic here.
-        np.minimum(command, self.vmax, out=command)
-        np.maximum(command, -self.vmax, out=command)
-        self._skeleton.setCommands(command)
+        # DART clips SERVO commands to the joints' velocity limits (+/-vmax, set by load_robot).
+        self._skeleton.setCommands(self.kp_targets - self.kp * self._skeleton.getPositions())
 
 
 def clamp_targets(q20: np.ndarray) -> np.ndarray:
