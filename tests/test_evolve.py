@@ -141,3 +141,11 @@ def test_a_corrupt_checkpoint_is_a_clear_error(tiny_run, tmp_path, runs_env):
     (broken / "checkpoint.json").write_text(json.dumps(hostile))
     proc = symgait("evolve", "--resume", "--run-dir", broken, env=runs_env, check=False)
     assert proc.returncode == 2 and "unknown operator" in proc.stderr
+
+
+def test_dask_local_cluster_gives_the_same_run(tiny_run, tmp_path, runs_env):
+    pytest.importorskip("distributed", reason="the dask extra (pip install symgait[dask]) is not installed")
+    run, _ = tiny_run
+    dask_run = tmp_path / "dask"
+    symgait("evolve", *TINY, "--dask-local", "2", "--run-dir", dask_run, "--quiet", env=runs_env)
+    assert reproducible_state(dask_run) == reproducible_state(run)
