@@ -1,7 +1,13 @@
 """The DART simulation of the DARwIn-OP: model, world, servos, sensors and episodes.
 
 Nothing here imports the GP: a controller is any object with ``reset()`` and
-``step(t, observation) -> 20 joint targets``.
+``step(t, observation) -> 20 joint targets`` (``symgait.robot.JOINT_NAMES`` order, radians).
+
+* ``WorldConfig`` (frozen): slope or course, physics step, control period, friction, servo gain,
+  fall thresholds; ``COURSES`` names the courses; ``terrain_of(config)`` gives the ground surface.
+* ``run_episode(controller, config, duration)`` -> ``EpisodeResult`` in a fresh world;
+  ``Simulation(config).run(controller, duration)`` does the same for evaluation workers.
+* ``bench.bench_sim()``: the Python overhead of an episode against bare ``world.step()``.
 """
 
 from ._episode import MAX_DURATION, EpisodeResult, Simulation, run_episode

@@ -4,12 +4,13 @@ A controller is any object with ``reset()`` and ``step(t, observation) -> 20 joi
 (radians, ``symgait.robot.JOINT_NAMES`` order); the simulation knows nothing else about it.
 
 Timing: the servo law runs every physics step; ``controller.step`` runs every control period with
-the observation at that instant, and its targets hold until the next call. Out-of-range targets are
-clamped to the joint limits (as the MX-28 firmware clamps goal positions); the fraction of control
-ticks with a clamped target is reported. A controller that raises, or returns a non-finite value or
-not 20 numbers, ends the episode with ``invalid`` set; so does a state that blows up (non-finite
-positions, a generalized velocity vector longer than 200 (rad/s, m/s), the torso leaving the world). ``run_episode``
-never raises for these, and every episode is bounded by its fixed number of physics steps.
+the observation at that instant, and its targets hold until the next call. The duration is rounded
+up to whole control periods. Out-of-range targets are clamped to the joint limits (as the MX-28
+firmware clamps goal positions); the fraction of control ticks with a clamped target is reported.
+A controller that raises, or returns a non-finite value or not 20 numbers, ends the episode with
+``invalid`` set; so does a state that blows up (non-finite positions, a generalized velocity
+vector longer than 200 rad/s or m/s, the torso leaving the world). ``run_episode`` never raises for
+these, and every episode is bounded by its fixed number of physics steps.
 """
 
 from __future__ import annotations
