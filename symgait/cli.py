@@ -48,7 +48,7 @@ def cli():
 @click.option("--course", default=None, help="A named course instead of a slope.")
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Directory for the time series CSV (and plot).")
+              help="Directory for the time series CSV and plot (default: runs/simulate/<controller>-<ground>/).")
 @click.option("--plot", is_flag=True, help="Also write a PNG of the functional analysis.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
 def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_json):
@@ -66,19 +66,18 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
     from symgait.sim import run_episode
 
     result = run_episode(controller, world, duration)
-    written = []
-    if out_dir is not None or plot:
-        out_dir = out_dir or Path(".")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        csv = out_dir / "timeseries.csv"
-        result.timeseries.to_csv(csv, index=False)
-        written.append(csv)
-        if plot:
-            from symgait.plots import plot_functional
+    if out_dir is None:
+        from symgait.runs import RUNS_ROOT
 
-            png = out_dir / "functional.png"
-            plot_functional({label: result}, png)
-            written.append(png)
+        out_dir = RUNS_ROOT() / "simulate" / _slug(f"{label}-{_world_label(world)}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv = out_dir / "timeseries.csv"
+    result.timeseries.to_csv(csv, index=False)
+    written = [csv]
+    if plot:
+        from symgait.plots import plot_functional
+
+        written.append(plot_functional({label: result}, out_dir / "functional.png"))
     if as_json:
         _echo_json(metrics_dict(result))
     else:
@@ -100,6 +99,12 @@ def _world_config(*, slope: float, course: str | None):
         return WorldConfig(slope_deg=slope, course=course)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
+
+
+def _slug(text: str) -> str:
+    import re
+
+    return re.sub(r"[^A-Za-z0-9_.+-]+", "_", text).strip("_")
 
 
 def _world_label(world) -> str:

@@ -79,3 +79,14 @@ def test_replay_writes_an_animation(tmp_path):
     assert "<script" in html.read_text()
     bad = symgait("replay", "baseline", "--out", tmp_path / "walk.mp4")
     assert bad.returncode == 2 and ".gif or .html" in bad.stderr
+
+
+@pytest.mark.parametrize("lang, suffix", [("c", ".c"), ("python", ".py")])
+def test_simulate_runs_an_exported_controller_like_the_formula(lang, suffix, tmp_path):
+    out = tmp_path / lang
+    assert symgait("export", "--lang", lang, "baseline", "--out", out).returncode == 0
+    code = next(p for p in out.iterdir() if p.suffix == suffix and p.name != "main.c")
+    exported = symgait("simulate", "--controller", code, "--duration", "2", "--json", "--out", tmp_path / "a")
+    formula = symgait("simulate", "--controller", "baseline", "--duration", "2", "--json", "--out", tmp_path / "b")
+    assert exported.returncode == 0, exported.stderr
+    assert json.loads(exported.stdout) == json.loads(formula.stdout)
