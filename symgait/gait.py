@@ -163,14 +163,17 @@ class FormulaController:
     def __init__(self, spec: GaitSpec):
         self.spec = spec
         self._base = spec.base_targets()
-        self._slots = spec.leg_slots()
-        self._posture = {dof: spec.posture.get(dof, 0.0) for dof in LEG_DOFS}
-        self._funcs = {}
+        funcs = {}
         for dof in LEG_DOFS:
             expr = spec.formula(dof)
             if expr != 0:
-                self._funcs[dof] = _lambdify(expr)
-        self._inputs = leg_inputs_index()
+                funcs[dof] = _lambdify(expr)
+        # Per leg joint, plain Python values: this runs at every control tick of every episode.
+        self._slots = [(funcs.get(dof), SIDES.index(side), idx, gain, float(spec.posture.get(dof, 0.0)),
+                        float(LOWER[idx]), float(UPPER[idx]))
+                       for dof, side, idx, gain in spec.leg_slots()]
+        self._inputs = [[(idx, sign) for _, idx, sign in side_input_table(side)] for side in SIDES]
+        self._feedback = spec.uses_feedback
 
     def reset(self) -> None:
         """Stateless: the phase is a function of time."""
@@ -178,18 +181,23 @@ class FormulaController:
     def step(self, t: float, observation) -> np.ndarray:
         spec = self.spec
         s = ramp(t, spec.stand_time, spec.ramp_time)
-        phi = dict(zip(SIDES, phases(t, spec.stride_duration)))
         q = self._base.copy()
-        args = {}
-        for side in SIDES:
-            values = [phi[side]]
-            for _, idx, sign in self._inputs[side]:
-                v = float(observation[idx])
-                values.append(sign * v if v == v else 0.0)
-            args[side] = values
-        for dof, side, idx, gain in self._slots:
-            f = self._funcs.get(dof)
-            value = self._posture[dof]
+        if s > 0.0:
+            phis = phases(t, spec.stride_duration)
+            if self._feedback:
+                obs = observation.tolist() if hasattr(observation, "tolist") else list(observation)
+                args = []
+                for phi, table in zip(phis, self._inputs):
+                    values = [phi]
+                    for idx, sign in table:
+                        v = float(obs[idx])
+                        values.append(sign * v if v == v else 0.0)
+                    args.append(values)
+            else:
+                zeros = [0.0] * len(FEEDBACK_INPUTS)
+                args = [[phi, *zeros] for phi in phis]
+        for f, side, idx, gain, posture, lo, hi in self._slots:
+            value = posture
             if f is not None and s > 0.0:
                 try:
                     y = float(f(*args[side]))
@@ -197,5 +205,5 @@ class FormulaController:
                     y = 0.0
                 if math.isfinite(y):
                     value = value + s * y
-            q[idx] = min(max(gain * value, LOWER[idx]), UPPER[idx])
+            q[idx] = min(max(gain * value, lo), hi)
         return q
