@@ -274,8 +274,8 @@ def replay(what, out_file, rank, slope, course, duration, fps):
 @click.option("--seeds", type=click.IntRange(min=1), default=3, show_default=True, help="Evolution seeds per variant.")
 @click.option("--slope-seeds", type=click.IntRange(min=1), default=2, show_default=True,
               help="Seeds of the evolutions on the slope task.")
-@click.option("--population", type=click.IntRange(min=2), default=20, show_default=True)
-@click.option("--generations", type=click.IntRange(min=1), default=10, show_default=True)
+@click.option("--population", type=click.IntRange(min=2), default=24, show_default=True)
+@click.option("--generations", type=click.IntRange(min=1), default=12, show_default=True)
 @click.option("--episode", type=float, default=10.0, show_default=True, help="Seconds per evolution episode.")
 @click.option("--evaluation", type=float, default=30.0, show_default=True, help="Seconds per comparison episode.")
 @click.option("--results-dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),

@@ -37,8 +37,8 @@ class StudyConfig:
 
     results_dir: Path = Path("results")
     seeds: int = 3
-    population: int = 20
-    generations: int = 10
+    population: int = 24
+    generations: int = 12
     episode: float = 10.0          # s per evaluation episode during evolution
     evaluation: float = 30.0       # s per episode when comparing controllers
     workers: int | None = None
