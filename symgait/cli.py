@@ -270,7 +270,8 @@ def replay(what, out_file, rank, slope, course, duration, fps):
 
 # ----------------------------------------------------------------------------- study
 @cli.command()
-@click.argument("experiment", type=click.Choice(["flat", "slopes", "slope-evolve", "course", "functional", "all"]))
+@click.argument("experiment", type=click.Choice(["flat", "slopes", "slope-evolve", "course", "functional", "export",
+                                                 "all"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=3, show_default=True, help="Evolution seeds per variant.")
 @click.option("--slope-seeds", type=click.IntRange(min=1), default=2, show_default=True,
               help="Seeds of the evolutions on the slope task.")

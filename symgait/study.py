@@ -26,7 +26,7 @@ from symgait.runs import CHECKPOINT_FILE, atomic_write_text, is_run_dir
 from symgait.serialize import gait_from_dict, gait_to_dict
 
 __all__ = ["StudyConfig", "EXPERIMENTS", "run_flat", "run_slopes", "run_slope_evolution", "run_course",
-           "run_functional", "study_controllers", "episode_row", "SLOPES"]
+           "run_functional", "run_export", "study_controllers", "episode_row", "SLOPES"]
 
 SLOPES = tuple(float(s) for s in range(-10, 11, 2))
 
@@ -253,10 +253,47 @@ def run_functional(config: StudyConfig, progress=None) -> list[Path]:
     return [path, *_write(directory, "functional", table, _command("functional", config), config)]
 
 
+def _best_of_flat(config: StudyConfig, kind: str) -> str | None:
+    flat = pd.read_csv(Path(config.results_dir) / "flat" / "flat.csv")
+    rows = flat[flat["controller"].str.startswith(kind + "-") & ~flat["fell"].astype(bool)]
+    return None if rows.empty else str(rows.sort_values("distance", ascending=False).iloc[0]["controller"])
+
+
+def run_export(config: StudyConfig, progress=None, *, generated: Path | None = None) -> list[Path]:
+    """Deliverable: the best open-loop and feedback gaits (and the CPG) exported as Python and C into
+    ``generated/``, each module loaded back and simulated again: its figures must equal the formula's."""
+    from symgait.export import export_gait, load_controller
+    from symgait.paths import project_root
+    from symgait.sim import WorldConfig, run_episode
+
+    if not (Path(config.results_dir) / "flat" / "flat.csv").is_file():
+        run_flat(config, progress)
+    specs = study_controllers(config, progress=progress)
+    chosen = ["baseline"] + [n for n in (_best_of_flat(config, k) for k in ("open", "feedback")) if n]
+    generated = Path(generated) if generated is not None else project_root() / "generated"
+    rows, paths = [], []
+    for name in chosen:
+        spec = specs[name]
+        reference = episode_row(name, run_episode(FormulaController(spec), WorldConfig(), config.evaluation))
+        for lang, suffix in (("python", ".py"), ("c", ".c")):
+            files = export_gait(spec, lang=lang, out_dir=generated / f"study-{name}" / lang, name="controller")
+            paths += files
+            module = next(p for p in files if p.suffix == suffix and p.name != "main.c")
+            row = episode_row(name, run_episode(load_controller(module), WorldConfig(), config.evaluation))
+            same = all(row[k] == reference[k] for k in ("distance", "velocity", "lateral_drift", "fell", "energy"))
+            rows.append({"controller": name, "module": str(module.relative_to(generated.parent)),
+                         "distance": row["distance"], "velocity": row["velocity"], "fell": row["fell"],
+                         "formula_distance": reference["distance"], "identical_to_formula": same})
+    paths += _write(Path(config.results_dir) / "export", "export_check", pd.DataFrame(rows),
+                    _command("export", config), config)
+    return paths
+
+
 EXPERIMENTS = {
     "flat": run_flat,
     "slopes": run_slopes,
     "slope-evolve": run_slope_evolution,
     "course": run_course,
     "functional": run_functional,
+    "export": run_export,
 }
