@@ -78,6 +78,15 @@ def markdown_table(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def _conditions_text(task) -> str:
+    """Which episode the gait figures come from when the fitness averages several."""
+    if task.n_conditions == 1:
+        return ""
+    names = [f"slope {x:+g} deg" for x in task.slopes] + ([f"course {task.course}"] if task.course else [])
+    return (f"Fitness is the mean over {', '.join(names)}; the gait figures are those of the first "
+            f"({names[0]}).\n\n")
+
+
 def results_markdown(table: pd.DataFrame, state: RunState) -> str:
     s = state.settings
     head = (f"# Results of {state.run_dir.name}\n\n"
@@ -85,6 +94,7 @@ def results_markdown(table: pd.DataFrame, state: RunState) -> str:
             f"{state.engine.generation}/{s.generations} generations, feedback "
             f"{'on' if s.feedback else 'off'}, task {s.task.name} ({s.task.duration:g} s episodes, "
             f"stride duration {s.task.stride_duration:g} s).\n\n"
+            f"{_conditions_text(s.task)}"
             "Hall of fame (Pareto front of fitness against complexity), fittest first. "
             "Formulas give each leg DOF's anatomical offset from the posture (rad), left-leg view.\n\n")
     figures = markdown_table(table[list(TABLE_COLUMNS)]) if len(table) else "(empty)"
