@@ -186,15 +186,39 @@ def _walkable_range(rows: pd.DataFrame) -> tuple[float | None, float | None]:
     return slopes[lo], slopes[hi]
 
 
+def _boundary_midpoints(rows: pd.DataFrame) -> list[float]:
+    lo, hi = _walkable_range(rows)
+    if lo is None:
+        return []
+    slopes = sorted(float(x) for x in rows["slope"])
+    mids = []
+    below = [x for x in slopes if x < lo]
+    above = [x for x in slopes if x > hi]
+    if below:
+        mids.append((below[-1] + lo) / 2)
+    if above:
+        mids.append((hi + above[0]) / 2)
+    return mids
+
+
 def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback", "slopefb"),
                slopes=SLOPES) -> list[Path]:
     """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller."""
     from symgait.plots import plot_slope_sweep
 
     specs = study_controllers(config, kinds=kinds, progress=progress)
-    jobs = [(name, gait_to_dict(spec), {"slope_deg": s}, config.evaluation, {"slope": s})
-            for name, spec in specs.items() for s in slopes]
-    table = _evaluate(config, jobs)
+    def job(name, s):
+        return (name, gait_to_dict(specs[name]), {"slope_deg": s}, config.evaluation, {"slope": s})
+
+    table = _evaluate(config, [job(name, s) for name in specs for s in slopes])
+    # Finer where the boundary lies: the midpoint between each side's last walked and first failed slope.
+    fine = [job(name, mid) for name, rows in table.groupby("controller", sort=False)
+            for mid in _boundary_midpoints(rows)]
+    if fine:
+        table = pd.concat([table, _evaluate(config, fine)], ignore_index=True)
+        order = {name: i for i, name in enumerate(specs)}
+        table = table.sort_values(["controller", "slope"], key=lambda c: c.map(order) if c.name == "controller"
+                                  else c, kind="stable").reset_index(drop=True)
     directory = Path(config.results_dir) / "slopes"
     paths = _write(directory, "slopes", table[["controller", "slope", "distance", "velocity", "fell", "fall_time",
                                                "lateral_drift", "invalid"]], _command("slopes", config), config)
