@@ -156,6 +156,17 @@ def _command(experiment: str, config: StudyConfig) -> str:
             + ("" if config.seed_baseline else " --from-scratch"))
 
 
+def _readable_formulas(spec: GaitSpec) -> dict[str, str]:
+    """Leg DOF -> simplified formula with rounded constants (reading only; the gaits run unrounded)."""
+    import sympy
+
+    from symgait.gp import simplify_for_report
+    from symgait.robot import LEG_DOFS
+
+    return {dof: sympy.sstr(simplify_for_report(spec.formula(dof), timeout=2.0), full_prec=False)
+            for dof in LEG_DOFS if dof in spec.formulas}
+
+
 def run_flat(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 1: every controller on flat ground, with gait figures and timing regularity."""
     specs = study_controllers(config, progress=progress)
@@ -163,8 +174,7 @@ def run_flat(config: StudyConfig, progress=None) -> list[Path]:
     table = _evaluate(config, jobs)
     directory = Path(config.results_dir) / "flat"
     paths = _write(directory, "flat", table, _command("flat", config), config)
-    formulas = {name: {dof: str(spec.formula(dof)) for dof in spec.formulas} for name, spec in specs.items()}
-    rows = [{"controller": n, **f} for n, f in formulas.items()]
+    rows = [{"controller": name, **_readable_formulas(spec)} for name, spec in specs.items()]
     paths += _write(directory, "formulas", pd.DataFrame(rows), _command("flat", config), config)
     return paths
 
