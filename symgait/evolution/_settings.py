@@ -72,7 +72,7 @@ def _gp(population: int, feedback: bool) -> GPConfig:
 
 # name -> (task name, task overrides, population, generations, feedback)
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0}, 32, 10, False),
+    "quick": ("flat", {"duration": 12.0}, 40, 16, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),
