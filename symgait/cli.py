@@ -356,7 +356,7 @@ def bench_controller_cmd(as_json):
 
 
 @bench.command("evolve")
-@click.option("--population", type=click.IntRange(min=2), default=8, show_default=True)
+@click.option("--population", type=click.IntRange(min=2), default=24, show_default=True)
 @click.option("--generations", type=click.IntRange(min=2), default=3, show_default=True)
 @click.option("--duration", type=float, default=4.0, show_default=True, help="Simulated seconds per episode.")
 @click.option("--json", "as_json", is_flag=True)

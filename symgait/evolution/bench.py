@@ -5,6 +5,8 @@ workers, in temporary run directories. overhead_share is, over the pool run's ge
 the first (whose time includes starting the workers), the share of each generation's wall time
 spent outside the evaluation map: variation, selection, bookkeeping, checkpoint and history writes.
 speedup_2_workers is the serial run's evaluation time over the pool run's, for those generations.
+Episodes end early when a gait falls, so a generation's evaluations differ in cost and the pool waits
+for the last one: a population much larger than the number of workers keeps that tail small.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 __all__ = ["bench_evolve"]
 
 
-def bench_evolve(*, population: int = 8, generations: int = 3, duration: float = 4.0, seed: int = 0) -> dict:
+def bench_evolve(*, population: int = 24, generations: int = 3, duration: float = 4.0, seed: int = 0) -> dict:
     from ._run import EvaluatorOptions, read_history_records, start_run
     from ._settings import settings_from_preset
 
