@@ -60,7 +60,8 @@ class CPGParams:
 #   flexion 0.118 rad, flexion_phase 1.747 rad  lift just after the sway peak (a little after pi/2);
 #   compass 0.112 rad, compass_phase 1.340 rad  leg swing; 0.16 falls backwards.
 # Measured here (symgait simulate --controller baseline --duration 30): flat ground 1.30 m, 0.044 m/s,
-# drift 47 mm, stride 1.544 s and 0.072 m; slopes -10 to +4 degrees walk 30 s; +6 degrees and steeper fall.
+# drift 31 mm, stride 1.544 s and 0.072 m; slopes -10 to +4 degrees walk 30 s; +6 degrees and steeper
+# fall (results/slopes/ has the sweep).
 BASELINE = CPGParams(
     stride_duration=1.543,
     crouch=0.392,
