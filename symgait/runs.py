@@ -98,8 +98,9 @@ def check_run_dir_free(path: Path) -> None:
 
 
 def mark_latest(run_dir: Path) -> None:
-    root = Path(run_dir).resolve().parent
-    atomic_write_text(root / _LATEST, str(Path(run_dir).resolve()) + "\n")
+    """Name the run in its parent's LATEST file (a relative name, so a moved tree still works)."""
+    run_dir = Path(run_dir).resolve()
+    atomic_write_text(run_dir.parent / _LATEST, run_dir.name + "\n")
 
 
 def latest_run(root: Path | None = None) -> Path:
@@ -107,7 +108,7 @@ def latest_run(root: Path | None = None) -> Path:
     root = Path(root) if root is not None else RUNS_ROOT()
     marker = root / _LATEST
     if marker.is_file():
-        candidate = Path(marker.read_text(encoding="utf-8").strip())
+        candidate = root / marker.read_text(encoding="utf-8").strip()
         if is_run_dir(candidate):
             return candidate
     runs = [p for p in root.iterdir() if is_run_dir(p)] if root.is_dir() else []
