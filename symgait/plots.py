@@ -77,16 +77,18 @@ def plot_history(history: Sequence[dict], path: Path) -> Path:
 
 
 def plot_slope_sweep(table, path: Path) -> Path:
-    """Velocity and walking success against slope angle; ``table`` has columns controller, slope, velocity, fell."""
+    """Velocity and walking success against slope angle; ``table`` has controller, slope, velocity, fell
+    (and ``walked``, if success is more than not falling)."""
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
     for name, rows in table.groupby("controller", sort=False):
         rows = rows.sort_values("slope")
         ax1.plot(rows["slope"], rows["velocity"], marker="o", ms=3, label=name)
-        ax2.plot(rows["slope"], (~rows["fell"].astype(bool)).astype(int), marker="o", ms=3, label=name)
+        walked = rows["walked"] if "walked" in rows else ~rows["fell"].astype(bool)
+        ax2.plot(rows["slope"], walked.astype(int), marker="o", ms=3, label=name)
     ax1.set_xlabel("slope (deg, + uphill)")
     ax1.set_ylabel("mean forward velocity (m/s)")
     ax2.set_xlabel("slope (deg, + uphill)")
-    ax2.set_ylabel("walked without falling (1 = yes)")
+    ax2.set_ylabel("walked (no fall, >= 1 cm/s): 1 = yes")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)

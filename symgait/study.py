@@ -179,9 +179,19 @@ def run_flat(config: StudyConfig, progress=None) -> list[Path]:
     return paths
 
 
+WALKING_VELOCITY = 0.01  # m/s: slower than this (a quarter of the CPG's speed) is standing, not walking
+
+
+def _walked(row) -> bool:
+    """An episode walked: no fall, valid, and forward progress of at least WALKING_VELOCITY."""
+    velocity = row.velocity
+    return (not row.fell and not isinstance(row.invalid, str) and velocity == velocity
+            and velocity >= WALKING_VELOCITY)
+
+
 def _walkable_range(rows: pd.DataFrame) -> tuple[float | None, float | None]:
-    """The widest interval of consecutive slopes around 0 (or the nearest walked one) without a fall."""
-    ok = {float(r.slope): not r.fell and not isinstance(r.invalid, str) for r in rows.itertuples()}
+    """The interval of consecutive walked slopes around 0 (or around the walked slope nearest to 0)."""
+    ok = {float(r.slope): _walked(r) for r in rows.itertuples()}
     slopes = sorted(ok)
     walked = [s for s in slopes if ok[s]]
     if not walked:
@@ -213,7 +223,11 @@ def _boundary_midpoints(rows: pd.DataFrame) -> list[float]:
 
 def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback", "slopefb"),
                slopes=SLOPES) -> list[Path]:
-    """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller."""
+    """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller.
+
+    A slope counts as walked when the 30 s episode neither falls nor is invalid and the mean forward
+    velocity is at least WALKING_VELOCITY (a controller that stands still is not walking).
+    """
     from symgait.plots import plot_slope_sweep
 
     specs = study_controllers(config, kinds=kinds, progress=progress)
@@ -230,14 +244,16 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback",
         table = table.sort_values(["controller", "slope"], key=lambda c: c.map(order) if c.name == "controller"
                                   else c, kind="stable").reset_index(drop=True)
     directory = Path(config.results_dir) / "slopes"
+    table["walked"] = [_walked(r) for r in table.itertuples()]
     paths = _write(directory, "slopes", table[["controller", "slope", "distance", "velocity", "fell", "fall_time",
-                                               "lateral_drift", "invalid"]], _command("slopes", config), config)
+                                               "lateral_drift", "invalid", "walked"]], _command("slopes", config),
+                   config)
     ranges = []
     for name, rows in table.groupby("controller", sort=False):
         lo, hi = _walkable_range(rows)
         ranges.append({"controller": name, "walks_from": lo, "walks_to": hi,
                        "width_deg": None if lo is None else hi - lo,
-                       "slopes_walked": int((~rows["fell"].astype(bool)).sum())})
+                       "slopes_walked": int(sum(_walked(r) for r in rows.itertuples()))})
     paths += _write(directory, "walkable_range", pd.DataFrame(ranges), _command("slopes", config), config)
     paths.append(plot_slope_sweep(table, directory / "slopes.png"))
     return paths
