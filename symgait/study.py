@@ -7,7 +7,7 @@ where it stopped and a finished one re-renders its tables without evolving again
 
 Controllers: ``baseline`` (the hand-tuned CPG), ``open-s<k>`` (evolved on flat ground without
 feedback, seed k), ``feedback-s<k>`` (evolved on flat ground with feedback), ``slopefb-s<k>`` (evolved
-with feedback on the slope task).
+with feedback on the slope task, -6, 0 and +6 degrees), ``widefb-s<k>`` (the same on -10, 0 and +8).
 """
 
 from __future__ import annotations
@@ -29,6 +29,14 @@ __all__ = ["StudyConfig", "EXPERIMENTS", "run_flat", "run_slopes", "run_slope_ev
            "run_functional", "run_export", "study_controllers", "episode_row", "SLOPES"]
 
 SLOPES = tuple(float(s) for s in range(-10, 11, 2))
+
+# Evolution variants: kind -> (preset, feedback, training slopes or None for the preset's).
+KINDS = {
+    "open": ("flat", False, None),
+    "feedback": ("flat", True, None),
+    "slopefb": ("slope", True, None),            # -6, 0, +6 degrees
+    "widefb": ("slope", True, (-10.0, 0.0, 8.0)),  # the sweep's downhill end and beyond the CPG's uphill limit
+}
 
 
 @dataclass(frozen=True)
@@ -55,7 +63,7 @@ class StudyConfig:
 
 def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
     """The run directory of one study evolution, evolving or resuming it as needed."""
-    preset, feedback = {"open": ("flat", False), "feedback": ("flat", True), "slopefb": ("slope", True)}[kind]
+    preset, feedback, slopes = KINDS[kind]
     run_dir = config.runs_dir / f"{kind}-s{seed}"
     if is_run_dir(run_dir) and (run_dir / CHECKPOINT_FILE).is_file():
         state = load_run(run_dir)
@@ -64,7 +72,7 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
     else:
         settings = settings_from_preset(preset, population=config.population, generations=config.generations,
                                         seed=seed, feedback=feedback, duration=config.episode,
-                                        seed_with_baseline=config.seed_baseline)
+                                        seed_with_baseline=config.seed_baseline, slopes=slopes)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)
@@ -75,7 +83,7 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
 
 
 def _seeds(config: StudyConfig, kind: str) -> range:
-    return range(config.slope_seeds if kind == "slopefb" else config.seeds)
+    return range(config.slope_seeds if kind in ("slopefb", "widefb") else config.seeds)
 
 
 def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None) -> dict[str, GaitSpec]:
@@ -221,7 +229,7 @@ def _boundary_midpoints(rows: pd.DataFrame) -> list[float]:
     return mids
 
 
-def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback", "slopefb"),
+def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback", "slopefb", "widefb"),
                slopes=SLOPES) -> list[Path]:
     """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller.
 
@@ -260,13 +268,13 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback",
 
 
 def run_slope_evolution(config: StudyConfig, progress=None) -> list[Path]:
-    """Experiment 3: evolve with feedback on the slope task (its comparison is in run_slopes)."""
-    return [_evolved(config, "slopefb", seed, progress) for seed in _seeds(config, "slopefb")]
+    """Experiment 3: evolve with feedback on the slope tasks (their comparison is in run_slopes)."""
+    return [_evolved(config, kind, seed, progress) for kind in ("slopefb", "widefb") for seed in _seeds(config, kind)]
 
 
 def run_course(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 4: distance and falls on the up/flat/down course."""
-    specs = study_controllers(config, kinds=("open", "feedback", "slopefb"), progress=progress)
+    specs = study_controllers(config, kinds=("open", "feedback", "slopefb", "widefb"), progress=progress)
     jobs = [(name, gait_to_dict(spec), {"course": "updown"}, config.evaluation, {}) for name, spec in specs.items()]
     table = _evaluate(config, jobs)
     return _write(Path(config.results_dir) / "course", "course",

@@ -83,7 +83,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          generations: int | None = None, seed: int = 0, feedback: bool | None = None,
                          slope: float | None = None, stride_duration: float | None = None,
                          duration: float | None = None, seed_with_baseline: bool = False,
-                         timeout: float | None = None) -> EvolveSettings:
+                         timeout: float | None = None, slopes: tuple[float, ...] | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix."""
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -95,6 +95,9 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["duration"] = duration
     if stride_duration is not None:
         overrides["stride_duration"] = stride_duration
+    if slopes is not None:
+        overrides["slopes"] = tuple(float(x) for x in slopes)
+        overrides["course"] = None
     if slope is not None:
         if not (math.isfinite(slope) and abs(slope) <= 30):
             raise SettingsError(f"--slope must be within +/-30 degrees, got {slope}")
