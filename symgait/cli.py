@@ -13,6 +13,8 @@ from pathlib import Path
 
 import click
 
+from symgait.paths import DataDirError
+
 EXIT_USAGE = 2
 
 
@@ -382,6 +384,9 @@ def main(argv=None) -> int:
         return exc.exit_code
     except click.exceptions.Exit as exc:
         return exc.exit_code
+    except DataDirError as exc:
+        click.echo(f"symgait: error: {exc}", err=True)
+        return EXIT_USAGE
     return 0
 
 
