@@ -35,12 +35,12 @@ import sympy
 from sympy.printing.pycode import PythonCodePrinter
 
 from symgait.operators import LAMBDIFY_MODULES
-from symgait.robot import (JOINT_NAMES, LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER, anatomical_sign,
+from symgait.robot import (LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER, anatomical_sign,
                            joint_index, leg_joint)
 from symgait.sensors import FEEDBACK_INPUTS, FEEDBACK_SOURCES, PHASE, sensor_index
 
 __all__ = ["GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor",
-           "ramp", "phases", "leg_inputs_index", "side_input_table"]
+           "ramp", "phases", "side_input_table"]
 
 LATERAL_DOFS = frozenset({"hip_yaw", "hip_roll", "ankle_roll"})
 INPUT_SYMBOLS: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n, real=True)
@@ -71,14 +71,6 @@ def side_input_table(side: str) -> list[tuple[str, int, float]]:
     return rows
 
 
-def leg_inputs_index() -> dict[str, list[tuple[str, int, float]]]:
-    return {side: side_input_table(side) for side in SIDES}
-
-
-def _default_fixed() -> Mapping[str, float]:
-    return MappingProxyType({})
-
-
 @dataclass(frozen=True)
 class GaitSpec:
     """A CPG gait: stride duration, posture offsets and one formula per anatomical leg DOF.
@@ -93,7 +85,7 @@ class GaitSpec:
     posture: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     stand_time: float = 0.5
     ramp_strides: float = 2.0
-    fixed: Mapping[str, float] = field(default_factory=_default_fixed)
+    fixed: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     name: str = "gait"
 
     def __post_init__(self):

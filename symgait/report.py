@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["METRIC_KEYS", "metrics_dict", "metrics_table"]
+__all__ = ["METRIC_KEYS", "metrics_dict", "metrics_table", "plain"]
 
 # (key, label, unit, format) of every metric reported for an episode.
 METRIC_KEYS: tuple[tuple[str, str, str, str], ...] = (
@@ -24,7 +24,8 @@ METRIC_KEYS: tuple[tuple[str, str, str, str], ...] = (
 )
 
 
-def _plain(value):
+def plain(value):
+    """A metric as a JSON value: None, bool and str as they are, numbers as floats (non-finite: None)."""
     if value is None or isinstance(value, (bool, str)):
         return value
     try:
@@ -36,7 +37,7 @@ def _plain(value):
 
 def metrics_dict(result) -> dict:
     """The episode's metrics as plain JSON values (non-finite numbers become null)."""
-    return {key: _plain(getattr(result, key, None)) for key, *_ in METRIC_KEYS}
+    return {key: plain(getattr(result, key, None)) for key, *_ in METRIC_KEYS}
 
 
 def metrics_table(result, *, title: str = "") -> str:

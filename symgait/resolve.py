@@ -6,7 +6,6 @@ Names: ``baseline`` (the hand-tuned CPG), a ``gait.json`` or genome file, an exp
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 __all__ = ["ResolveError", "resolve_gait", "resolve_controller"]
@@ -17,12 +16,12 @@ class ResolveError(ValueError):
 
 
 def _read_json(path: Path):
+    from symgait.runs import RunError, read_json
+
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ResolveError(f"cannot read {path}: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise ResolveError(f"{path} is not valid JSON: {exc}") from None
+        return read_json(path, what="file")
+    except RunError as exc:
+        raise ResolveError(str(exc)) from None
 
 
 def resolve_gait(name: str, *, rank: int = 1):

@@ -74,7 +74,7 @@ def read_json(path: Path, *, what: str):
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise RunError(f"{what} {path} is corrupt (not valid JSON: {exc}); "
-                       "delete the run directory or restore the file") from None
+                       "restore or delete the file") from None
 
 
 def is_run_dir(path: Path) -> bool:

@@ -10,11 +10,14 @@ that says what is wrong and where.
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from typing import TYPE_CHECKING, Iterable
 
 import sympy
 
 from symgait.operators import OPERATOR_BY_NAME, operator_of
+
+if TYPE_CHECKING:  # the gait module imports this one; import it for annotations only
+    from symgait.gait import GaitSpec
 
 __all__ = ["FormatError", "expr_to_tree", "tree_to_expr", "gait_to_dict", "gait_from_dict",
            "MAX_TREE_NODES"]
@@ -110,7 +113,7 @@ def _number(data: dict, key: str, default=None) -> float:
     return float(value)
 
 
-def gait_from_dict(data) -> "GaitSpec":  # noqa: F821 - imported lazily to keep this module light
+def gait_from_dict(data) -> "GaitSpec":
     from symgait.gait import INPUT_SYMBOLS, GaitSpec
 
     if not isinstance(data, dict) or data.get("format") != "symgait-gait/1":

@@ -12,7 +12,6 @@ with feedback on the slope task, -6, 0 and +6 degrees), ``widefb-s<k>`` (the sam
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -22,7 +21,8 @@ import pandas as pd
 from symgait.evolution import (EvaluatorOptions, gait_from_run, load_run, markdown_table, resume_run,
                                settings_from_preset, start_run)
 from symgait.gait import FormulaController, GaitSpec
-from symgait.runs import CHECKPOINT_FILE, atomic_write_text, is_run_dir
+from symgait.report import plain
+from symgait.runs import CHECKPOINT_FILE, RESULTS_CSV, atomic_write_text, is_run_dir
 from symgait.serialize import gait_from_dict, gait_to_dict
 
 __all__ = ["StudyConfig", "EXPERIMENTS", "run_flat", "run_slopes", "run_slope_evolution", "run_course",
@@ -65,9 +65,11 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
     """The run directory of one study evolution, evolving or resuming it as needed."""
     preset, feedback, slopes = KINDS[kind]
     run_dir = config.runs_dir / f"{kind}-s{seed}"
+    evolved = True
     if is_run_dir(run_dir) and (run_dir / CHECKPOINT_FILE).is_file():
         state = load_run(run_dir)
-        if state.engine.generation < state.settings.generations:
+        evolved = state.engine.generation < state.settings.generations
+        if evolved:
             resume_run(run_dir, options=config.options(), progress=progress)
     else:
         settings = settings_from_preset(preset, population=config.population, generations=config.generations,
@@ -76,9 +78,10 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)
-    from symgait.evolution import finish_run
+    if evolved or not (run_dir / RESULTS_CSV).is_file():  # a finished run keeps its results
+        from symgait.evolution import finish_run
 
-    finish_run(load_run(run_dir))
+        finish_run(load_run(run_dir))
     return run_dir
 
 
@@ -112,15 +115,9 @@ def _stride_cv(result) -> float | None:
 
 
 def episode_row(name: str, result) -> dict:
-    def num(v):
-        return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
-
-    return {"controller": name, "distance": num(result.distance), "velocity": num(result.velocity),
-            "lateral_drift": num(result.lateral_drift), "fell": bool(result.fell),
-            "fall_time": num(result.fall_time), "invalid": result.invalid,
-            "stride_duration": num(result.stride_duration), "stride_length": num(result.stride_length),
-            "duty_factor": num(result.duty_factor), "energy": num(result.energy),
-            "cost_of_transport": num(result.cost_of_transport), "stride_cv": _stride_cv(result)}
+    keys = ("distance", "velocity", "lateral_drift", "fell", "fall_time", "invalid", "stride_duration",
+            "stride_length", "duty_factor", "energy", "cost_of_transport")
+    return {"controller": name, **{k: plain(getattr(result, k)) for k in keys}, "stride_cv": _stride_cv(result)}
 
 
 def _episode_job(item) -> dict:

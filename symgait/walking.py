@@ -145,5 +145,5 @@ def make_task(name: str, **overrides) -> WalkTask:
     if name not in TASKS:
         raise ValueError(f"unknown task {name!r}; choose from {', '.join(TASKS)}")
     base = TASKS[name].to_dict()
-    base.update({k: v for k, v in overrides.items() if v is not None})
+    base.update(overrides)  # None is a value here: course=None removes the task's course
     return WalkTask.from_dict(base)

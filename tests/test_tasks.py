@@ -59,3 +59,10 @@ def test_score_rewards_distance_and_penalises_drift_falls_and_invalid_episodes()
 def test_bad_task_settings_say_what_to_fix(overrides, message):
     with pytest.raises(ValueError, match=message):
         make_task("flat", **overrides)
+
+
+def test_a_slope_replaces_the_course_of_the_course_preset():
+    from symgait.evolution import settings_from_preset
+
+    task = settings_from_preset("course", slope=5.0).task
+    assert task.course is None and task.slopes == (5.0,) and task.n_conditions == 1

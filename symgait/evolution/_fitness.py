@@ -8,9 +8,8 @@ which worker evaluated what.
 
 from __future__ import annotations
 
-import math
-
 from symgait.gait import FormulaController
+from symgait.report import plain
 from symgait.walking import WalkTask, episode_score, gait_from_formulas
 
 __all__ = ["GaitFitness", "evaluate_gait", "EPISODE_METRICS"]
@@ -31,23 +30,16 @@ def _simulation(config):
     return sim
 
 
-def _plain(value):
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    value = float(value)
-    return value if math.isfinite(value) else None
-
-
 def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
     """(fitness, metrics, episode results) of a GaitSpec on the task's conditions."""
-    results = [_simulation(config).run(FormulaController(spec), task.duration, record=False)
-               for config in task.world_configs()]
+    controller = FormulaController(spec)  # stateless: one lambdified controller serves every condition
+    results = [_simulation(config).run(controller, task.duration, record=False) for config in task.world_configs()]
     scores = [episode_score(r, drift_weight=task.drift_weight, energy_weight=task.energy_weight)
               for r in results]
     fitness = sum(scores) / len(scores)
-    metrics = {key: _plain(getattr(results[0], key)) for key in EPISODE_METRICS}
+    metrics = {key: plain(getattr(results[0], key)) for key in EPISODE_METRICS}
     if len(results) > 1:
-        metrics["distances"] = [_plain(r.distance) for r in results]
+        metrics["distances"] = [plain(r.distance) for r in results]
         metrics["falls"] = sum(bool(r.fell) for r in results)
     return fitness, metrics, results
 

@@ -133,7 +133,6 @@ def finish_run(state: RunState, *, timeout: float = 2.0) -> list[Path]:
     """Results table, progress plot and the best gait's functional analysis; returns the paths written."""
     from symgait.plots import plot_functional, plot_history
 
-    from ._fitness import evaluate_gait
     from ._run import read_history_records
 
     paths = []

@@ -15,7 +15,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import sympy
 
 from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec

@@ -153,7 +153,7 @@ class GPConfig:
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
         if isinstance(self.slots, str):
-            raise ValueError(f"slots must be a tuple of names, e.g. ('y',), not a string")
+            raise ValueError("slots must be a tuple of names, e.g. ('y',), not a string")
         set_("slots", tuple(self.slots))
         set_("init_depth", tuple(self.init_depth))
         if not self.slots or len(set(self.slots)) != len(self.slots) or not all(
