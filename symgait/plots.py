@@ -76,22 +76,32 @@ def plot_history(history: Sequence[dict], path: Path) -> Path:
     return Path(path)
 
 
-def plot_slope_sweep(table, path: Path) -> Path:
-    """Velocity and walking success against slope angle; ``table`` has controller, slope, velocity, fell
-    (and ``walked``, if success is more than not falling)."""
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
-    for name, rows in table.groupby("controller", sort=False):
-        rows = rows.sort_values("slope")
+def plot_slope_sweep(table, path: Path, ranges=None) -> Path:
+    """Velocity against slope angle, and per controller the slopes it walked (dots), failed (crosses)
+    and its walkable range (bar). ``table`` has controller, slope, velocity and ``walked`` (or fell);
+    ``ranges`` maps controller -> (from, to) or (None, None)."""
+    names = list(dict.fromkeys(table["controller"]))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, max(3.8, 0.32 * len(names) + 1.2)))
+    ax1.set_prop_cycle(color=plt.cm.tab20.colors)  # the default cycle repeats after 10 controllers
+    for i, name in enumerate(names):
+        rows = table[table["controller"] == name].sort_values("slope")
         ax1.plot(rows["slope"], rows["velocity"], marker="o", ms=3, label=name)
-        walked = rows["walked"] if "walked" in rows else ~rows["fell"].astype(bool)
-        ax2.plot(rows["slope"], walked.astype(int), marker="o", ms=3, label=name)
+        walked = (rows["walked"] if "walked" in rows else ~rows["fell"].astype(bool)).astype(bool)
+        colour = ax1.lines[-1].get_color()
+        lo, hi = (ranges or {}).get(name, (None, None))
+        if lo is not None:
+            ax2.plot([lo, hi], [i, i], lw=6, alpha=0.35, color=colour, solid_capstyle="butt")
+        ax2.plot(rows["slope"][walked], [i] * int(walked.sum()), "o", ms=4, color=colour)
+        ax2.plot(rows["slope"][~walked], [i] * int((~walked).sum()), "x", ms=4, color="0.4")
     ax1.set_xlabel("slope (deg, + uphill)")
     ax1.set_ylabel("mean forward velocity (m/s)")
+    ax1.legend(fontsize=7, ncol=2)
+    ax2.set_yticks(range(len(names)), names, fontsize=8)
+    ax2.invert_yaxis()
     ax2.set_xlabel("slope (deg, + uphill)")
-    ax2.set_ylabel("walked (no fall, >= 1 cm/s): 1 = yes")
+    ax2.set_title("walked (dot: no fall, >= 1 cm/s), failed (x), walkable range (bar)", fontsize=9)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -7,7 +7,10 @@ where it stopped and a finished one re-renders its tables without evolving again
 
 Controllers: ``baseline`` (the hand-tuned CPG), ``open-s<k>`` (evolved on flat ground without
 feedback, seed k), ``feedback-s<k>`` (evolved on flat ground with feedback), ``slopefb-s<k>`` (evolved
-with feedback on the slope task, -6, 0 and +6 degrees), ``widefb-s<k>`` (the same on -10, 0 and +8).
+with feedback on the slope task, -6, 0 and +6 degrees), ``widefb-s<k>`` (the same on -10, 0 and +8),
+and the matched pair ``rangeopen-s<k>`` / ``rangefb-s<k>`` (evolved without / with feedback on both ends
+of the sweep, -10, 0 and +10 degrees, with a larger budget of their own: the fair test of whether
+feedback widens the walkable range).
 """
 
 from __future__ import annotations
@@ -30,13 +33,40 @@ __all__ = ["StudyConfig", "EXPERIMENTS", "run_flat", "run_slopes", "run_slope_ev
 
 SLOPES = tuple(float(s) for s in range(-10, 11, 2))
 
-# Evolution variants: kind -> (preset, feedback, training slopes or None for the preset's).
-KINDS = {
-    "open": ("flat", False, None),
-    "feedback": ("flat", True, None),
-    "slopefb": ("slope", True, None),            # -6, 0, +6 degrees
-    "widefb": ("slope", True, (-10.0, 0.0, 8.0)),  # the sweep's downhill end and beyond the CPG's uphill limit
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One kind of study evolution: preset, sensory leaves on or off, training slopes, and budget.
+
+    slopes None keeps the preset's; population, generations and episode None take the StudyConfig's.
+    """
+
+    preset: str
+    feedback: bool
+    slopes: tuple[float, ...] | None = None
+    population: int | None = None
+    generations: int | None = None
+    episode: float | None = None
+    slope_task: bool = False        # seeds from StudyConfig.slope_seeds (these runs cost 3x per genome)
+
+    def budget(self, config: "StudyConfig") -> tuple[int, int, float]:
+        return (self.population or config.population, self.generations or config.generations,
+                self.episode or config.episode)
+
+
+# The range pair is trained on both ends of the sweep with longer episodes (10 s let gaits that fall
+# later pass) and a larger budget, the same for both, so that the open-loop control gets the same chance.
+_RANGE_SLOPES = (-10.0, 0.0, 10.0)
+KINDS: dict[str, Variant] = {
+    "open": Variant("flat", False),
+    "feedback": Variant("flat", True),
+    "slopefb": Variant("slope", True, slope_task=True),                       # -6, 0, +6 degrees
+    "widefb": Variant("slope", True, (-10.0, 0.0, 8.0), slope_task=True),     # beyond the CPG's uphill limit
+    "rangeopen": Variant("slope", False, _RANGE_SLOPES, 32, 16, 15.0, slope_task=True),
+    "rangefb": Variant("slope", True, _RANGE_SLOPES, 32, 16, 15.0, slope_task=True),
 }
+SLOPE_KINDS = ("open", "feedback", "slopefb", "widefb", "rangeopen", "rangefb")
 
 
 @dataclass(frozen=True)
@@ -63,7 +93,8 @@ class StudyConfig:
 
 def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
     """The run directory of one study evolution, evolving or resuming it as needed."""
-    preset, feedback, slopes = KINDS[kind]
+    variant = KINDS[kind]
+    population, generations, episode = variant.budget(config)
     run_dir = config.runs_dir / f"{kind}-s{seed}"
     evolved = True
     if is_run_dir(run_dir) and (run_dir / CHECKPOINT_FILE).is_file():
@@ -72,9 +103,9 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
         if evolved:
             resume_run(run_dir, options=config.options(), progress=progress)
     else:
-        settings = settings_from_preset(preset, population=config.population, generations=config.generations,
-                                        seed=seed, feedback=feedback, duration=config.episode,
-                                        seed_with_baseline=config.seed_baseline, slopes=slopes)
+        settings = settings_from_preset(variant.preset, population=population, generations=generations,
+                                        seed=seed, feedback=variant.feedback, duration=episode,
+                                        seed_with_baseline=config.seed_baseline, slopes=variant.slopes)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)
@@ -86,7 +117,7 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
 
 
 def _seeds(config: StudyConfig, kind: str) -> range:
-    return range(config.slope_seeds if kind in ("slopefb", "widefb") else config.seeds)
+    return range(config.slope_seeds if KINDS[kind].slope_task else config.seeds)
 
 
 def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None) -> dict[str, GaitSpec]:
@@ -226,8 +257,25 @@ def _boundary_midpoints(rows: pd.DataFrame) -> list[float]:
     return mids
 
 
-def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback", "slopefb", "widefb"),
-               slopes=SLOPES) -> list[Path]:
+SWEEP_LIMIT = 20.0  # degrees: the sweep follows a walked end this far at most
+
+
+def _beyond_ends(rows: pd.DataFrame, step: float, limit: float = SWEEP_LIMIT) -> list[float]:
+    """The next slopes past each end of the sweep that the walkable range reaches."""
+    lo, hi = _walkable_range(rows)
+    if lo is None:
+        return []
+    tested = [float(x) for x in rows["slope"]]
+    out = []
+    if hi == max(tested) and hi + step <= limit:
+        out.append(hi + step)
+    if lo == min(tested) and lo - step >= -limit:
+        out.append(lo - step)
+    return out
+
+
+def run_slopes(config: StudyConfig, progress=None, *, kinds=SLOPE_KINDS,
+               slopes=SLOPES, limit: float = SWEEP_LIMIT) -> list[Path]:
     """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller.
 
     A slope counts as walked when the 30 s episode neither falls nor is invalid and the mean forward
@@ -240,6 +288,15 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback",
         return (name, gait_to_dict(specs[name]), {"slope_deg": s}, config.evaluation, {"slope": s})
 
     table = _evaluate(config, [job(name, s) for name in specs for s in slopes])
+    # A controller that walks an end of the sweep has its boundary beyond it: follow it there, so that
+    # two gaits that both walk -10..+10 are not reported as equal when one of them walks further.
+    while True:
+        step = slopes[1] - slopes[0] if len(slopes) > 1 else 2.0
+        more = [job(name, s) for name, rows in table.groupby("controller", sort=False)
+                for s in _beyond_ends(rows, step, limit)]
+        if not more:
+            break
+        table = pd.concat([table, _evaluate(config, more)], ignore_index=True)
     # Finer where the boundary lies: the midpoint between each side's last walked and first failed slope.
     fine = [job(name, mid) for name, rows in table.groupby("controller", sort=False)
             for mid in _boundary_midpoints(rows)]
@@ -260,18 +317,21 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=("open", "feedback",
                        "width_deg": None if lo is None else hi - lo,
                        "slopes_walked": int(sum(_walked(r) for r in rows.itertuples()))})
     paths += _write(directory, "walkable_range", pd.DataFrame(ranges), _command("slopes", config), config)
-    paths.append(plot_slope_sweep(table, directory / "slopes.png"))
+    paths.append(plot_slope_sweep(table, directory / "slopes.png",
+                                  {r["controller"]: (r["walks_from"], r["walks_to"]) for r in ranges}))
     return paths
 
 
 def run_slope_evolution(config: StudyConfig, progress=None) -> list[Path]:
-    """Experiment 3: evolve with feedback on the slope tasks (their comparison is in run_slopes)."""
-    return [_evolved(config, kind, seed, progress) for kind in ("slopefb", "widefb") for seed in _seeds(config, kind)]
+    """Experiment 3: evolve on the slope tasks (their comparison is in run_slopes), seed by seed so that
+    an interrupted study has matched open-loop and feedback runs."""
+    kinds = SLOPE_KINDS[2:]
+    return [_evolved(config, kind, seed, progress) for seed in range(config.slope_seeds) for kind in kinds]
 
 
 def run_course(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 4: distance and falls on the up/flat/down course."""
-    specs = study_controllers(config, kinds=("open", "feedback", "slopefb", "widefb"), progress=progress)
+    specs = study_controllers(config, kinds=SLOPE_KINDS, progress=progress)
     jobs = [(name, gait_to_dict(spec), {"course": "updown"}, config.evaluation, {}) for name, spec in specs.items()]
     table = _evaluate(config, jobs)
     return _write(Path(config.results_dir) / "course", "course",

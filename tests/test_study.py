@@ -39,3 +39,36 @@ def test_exported_study_controllers_walk_like_their_formulas(config, tmp_path):
     run_export(config, generated=tmp_path / "generated")
     check = pd.read_csv(config.results_dir / "export" / "export_check.csv")
     assert len(check) >= 2 and check["identical_to_formula"].all()
+
+
+def _rows(walked: dict[float, bool]) -> pd.DataFrame:
+    return pd.DataFrame([{"slope": s, "fell": not ok, "invalid": None, "velocity": 0.04 if ok else 0.0}
+                         for s, ok in walked.items()])
+
+
+def test_the_walkable_range_is_the_run_of_walked_slopes_around_level_ground():
+    from symgait.study import _walkable_range
+
+    assert _walkable_range(_rows({-4: True, -2: False, 0: True, 2: True, 4: False, 6: True})) == (0, 2)
+    assert _walkable_range(_rows({-2: False, 0: False, 2: True, 4: True})) == (2, 4)
+    assert _walkable_range(_rows({0: False, 2: False})) == (None, None)
+
+
+def test_the_sweep_follows_a_walked_end_up_to_the_limit():
+    from symgait.study import _beyond_ends
+
+    assert _beyond_ends(_rows({-2: True, 0: True, 2: True}), 2.0, limit=20) == [4.0, -4.0]
+    assert _beyond_ends(_rows({-2: False, 0: True, 2: True}), 2.0, limit=20) == [4.0]
+    assert _beyond_ends(_rows({-2: True, 0: True, 2: True}), 2.0, limit=2) == []
+    assert _beyond_ends(_rows({-2: False, 0: False, 2: False}), 2.0) == []
+
+
+def test_the_slope_sweep_extends_past_an_end_the_cpg_walks(tmp_path):
+    # Real episodes: the CPG walks 0 and +2 degrees, so the sweep must go on to +/-4 (its limit here).
+    config = StudyConfig(results_dir=tmp_path, seeds=1, slope_seeds=1, population=4, generations=1,
+                         episode=1.5, evaluation=8.0, workers=1)
+    run_slopes(config, kinds=(), slopes=(0.0, 2.0), limit=4.0)
+    table = pd.read_csv(tmp_path / "slopes" / "slopes.csv")
+    assert sorted(table["slope"]) == [-4.0, -2.0, 0.0, 2.0, 4.0]
+    ranges = pd.read_csv(tmp_path / "slopes" / "walkable_range.csv")
+    assert (ranges.loc[0, "walks_from"], ranges.loc[0, "walks_to"]) == (-4.0, 4.0)
