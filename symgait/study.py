@@ -49,22 +49,24 @@ class Variant:
     generations: int | None = None
     episode: float | None = None
     slope_task: bool = False        # seeds from StudyConfig.slope_seeds (these runs cost 3x per genome)
+    seeds: int | None = None        # at most this many seeds, whatever the StudyConfig asks
 
     def budget(self, config: "StudyConfig") -> tuple[int, int, float]:
         return (self.population or config.population, self.generations or config.generations,
                 self.episode or config.episode)
 
 
-# The range pair is trained on both ends of the sweep with longer episodes (10 s let gaits that fall
-# later pass) and a larger budget, the same for both, so that the open-loop control gets the same chance.
+# The range pair is trained on both ends of the sweep, with episodes as long as the comparison's (10 s and
+# 15 s let gaits through that fall after 13 s and 24 s) and a larger budget, the same for both, so that the
+# open-loop control gets the same chance. One seed each: a pair costs about 40 minutes on 2 cores.
 _RANGE_SLOPES = (-10.0, 0.0, 10.0)
 KINDS: dict[str, Variant] = {
     "open": Variant("flat", False),
     "feedback": Variant("flat", True),
     "slopefb": Variant("slope", True, slope_task=True),                       # -6, 0, +6 degrees
     "widefb": Variant("slope", True, (-10.0, 0.0, 8.0), slope_task=True),     # beyond the CPG's uphill limit
-    "rangeopen": Variant("slope", False, _RANGE_SLOPES, 32, 16, 15.0, slope_task=True),
-    "rangefb": Variant("slope", True, _RANGE_SLOPES, 32, 16, 15.0, slope_task=True),
+    "rangeopen": Variant("slope", False, _RANGE_SLOPES, 32, 16, 30.0, slope_task=True, seeds=1),
+    "rangefb": Variant("slope", True, _RANGE_SLOPES, 32, 16, 30.0, slope_task=True, seeds=1),
 }
 SLOPE_KINDS = ("open", "feedback", "slopefb", "widefb", "rangeopen", "rangefb")
 
@@ -117,14 +119,34 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
 
 
 def _seeds(config: StudyConfig, kind: str) -> range:
-    return range(config.slope_seeds if KINDS[kind].slope_task else config.seeds)
+    variant = KINDS[kind]
+    n = config.slope_seeds if variant.slope_task else config.seeds
+    return range(min(n, variant.seeds or n))
 
 
-def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None) -> dict[str, GaitSpec]:
-    """name -> GaitSpec of the baseline and the best of every evolution of the given kinds."""
+SHORT_STEP_COMPASS = 0.03  # rad: the CPG's leg swing (0.112) cut to the largest value found to walk +10 degrees
+
+
+def short_step_cpg() -> GaitSpec:
+    """An open-loop reference for the slope experiments: the hand-tuned CPG with short steps.
+
+    Found by hand while setting up the range experiment (compass 0.06 walks +8 degrees, 0.03 walks +10);
+    it shows what an open-loop gait can do on slopes when it gives up speed.
+    """
+    from symgait.cpg import BASELINE, baseline_spec
+
+    return baseline_spec(BASELINE.replace(compass=SHORT_STEP_COMPASS), name="cpg-short")
+
+
+def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None, *,
+                      references: bool = False) -> dict[str, GaitSpec]:
+    """name -> GaitSpec of the baseline (with references, also the short-step CPG) and the best of every
+    evolution of the given kinds."""
     from symgait.cpg import baseline_spec
 
     specs = {"baseline": baseline_spec()}
+    if references:
+        specs["cpg-short"] = short_step_cpg()
     for kind in kinds:
         for seed in _seeds(config, kind):
             spec, _ = gait_from_run(_evolved(config, kind, seed, progress), rank=1)
@@ -283,7 +305,8 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=SLOPE_KINDS,
     """
     from symgait.plots import plot_slope_sweep
 
-    specs = study_controllers(config, kinds=kinds, progress=progress)
+    specs = study_controllers(config, kinds=kinds, progress=progress, references=True)
+
     def job(name, s):
         return (name, gait_to_dict(specs[name]), {"slope_deg": s}, config.evaluation, {"slope": s})
 
@@ -326,12 +349,13 @@ def run_slope_evolution(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 3: evolve on the slope tasks (their comparison is in run_slopes), seed by seed so that
     an interrupted study has matched open-loop and feedback runs."""
     kinds = SLOPE_KINDS[2:]
-    return [_evolved(config, kind, seed, progress) for seed in range(config.slope_seeds) for kind in kinds]
+    return [_evolved(config, kind, seed, progress) for seed in range(config.slope_seeds) for kind in kinds
+            if seed in _seeds(config, kind)]
 
 
 def run_course(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 4: distance and falls on the up/flat/down course."""
-    specs = study_controllers(config, kinds=SLOPE_KINDS, progress=progress)
+    specs = study_controllers(config, kinds=SLOPE_KINDS, progress=progress, references=True)
     jobs = [(name, gait_to_dict(spec), {"course": "updown"}, config.evaluation, {}) for name, spec in specs.items()]
     table = _evaluate(config, jobs)
     return _write(Path(config.results_dir) / "course", "course",
@@ -374,8 +398,21 @@ def _best_of_flat(config: StudyConfig, kind: str) -> str | None:
     return None if rows.empty else str(rows.sort_values("distance", ascending=False).iloc[0]["controller"])
 
 
+def _widest_feedback_range(config: StudyConfig) -> str | None:
+    """The feedback gait with the widest walkable range of slopes, if the slope sweep has been run."""
+    path = Path(config.results_dir) / "slopes" / "walkable_range.csv"
+    if not path.is_file():
+        return None
+    ranges = pd.read_csv(path).dropna(subset=["width_deg"])
+    feedback = ranges[ranges["controller"].map(lambda n: n.split("-s")[0] in KINDS
+                                               and KINDS[n.split("-s")[0]].feedback)]
+    return None if feedback.empty else str(feedback.sort_values("width_deg", ascending=False,
+                                                                kind="stable").iloc[0]["controller"])
+
+
 def run_export(config: StudyConfig, progress=None, *, generated: Path | None = None) -> list[Path]:
-    """Deliverable: the best open-loop and feedback gaits (and the CPG) exported as Python and C into
+    """Deliverable: the best open-loop and feedback gaits on flat ground, the feedback gait with the widest
+    walkable range of slopes (once the sweep has run) and the CPG, exported as Python and C into
     ``generated/``, each module loaded back and simulated again: its figures must equal the formula's."""
     from symgait.export import export_gait, load_controller
     from symgait.paths import project_root
@@ -383,8 +420,11 @@ def run_export(config: StudyConfig, progress=None, *, generated: Path | None = N
 
     if not (Path(config.results_dir) / "flat" / "flat.csv").is_file():
         run_flat(config, progress)
-    specs = study_controllers(config, progress=progress)
     chosen = ["baseline"] + [n for n in (_best_of_flat(config, k) for k in ("open", "feedback")) if n]
+    widest = _widest_feedback_range(config)
+    if widest and widest not in chosen:
+        chosen.append(widest)
+    specs = study_controllers(config, kinds=SLOPE_KINDS if widest else ("open", "feedback"), progress=progress)
     generated = Path(generated) if generated is not None else project_root() / "generated"
     rows, paths = [], []
     for name in chosen:

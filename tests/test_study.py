@@ -31,7 +31,7 @@ def test_flat_table_compares_the_cpg_with_evolved_gaits(config):
 def test_slopes_give_a_walkable_range_per_controller(config):
     run_slopes(config, kinds=("open",), slopes=(-4.0, 0.0, 4.0))
     ranges = pd.read_csv(config.results_dir / "slopes" / "walkable_range.csv")
-    assert set(ranges["controller"]) == {"baseline", "open-s0"}
+    assert set(ranges["controller"]) == {"baseline", "cpg-short", "open-s0"}
     assert (config.results_dir / "slopes" / "slopes.png").is_file()
 
 
@@ -69,6 +69,6 @@ def test_the_slope_sweep_extends_past_an_end_the_cpg_walks(tmp_path):
                          episode=1.5, evaluation=8.0, workers=1)
     run_slopes(config, kinds=(), slopes=(0.0, 2.0), limit=4.0)
     table = pd.read_csv(tmp_path / "slopes" / "slopes.csv")
-    assert sorted(table["slope"]) == [-4.0, -2.0, 0.0, 2.0, 4.0]
-    ranges = pd.read_csv(tmp_path / "slopes" / "walkable_range.csv")
-    assert (ranges.loc[0, "walks_from"], ranges.loc[0, "walks_to"]) == (-4.0, 4.0)
+    assert sorted(table[table["controller"] == "baseline"]["slope"]) == [-4.0, -2.0, 0.0, 2.0, 4.0]
+    ranges = pd.read_csv(tmp_path / "slopes" / "walkable_range.csv").set_index("controller")
+    assert (ranges.loc["baseline", "walks_from"], ranges.loc["baseline", "walks_to"]) == (-4.0, 4.0)
