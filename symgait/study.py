@@ -50,6 +50,8 @@ class Variant:
     episode: float | None = None
     slope_task: bool = False        # seeds from StudyConfig.slope_seeds (these runs cost 3x per genome)
     seeds: int | None = None        # at most this many seeds, whatever the StudyConfig asks
+    fall_penalty: float | None = None         # None: the preset's (see symgait.walking)
+    early_fall_penalty: float | None = None
 
     def budget(self, config: "StudyConfig") -> tuple[int, int, float]:
         return (self.population or config.population, self.generations or config.generations,
@@ -58,15 +60,19 @@ class Variant:
 
 # The range pair is trained on both ends of the sweep, with episodes as long as the comparison's (10 s and
 # 15 s let gaits through that fall after 13 s and 24 s) and a larger budget, the same for both, so that the
-# open-loop control gets the same chance. One seed each: a pair costs about 40 minutes on 2 cores.
+# open-loop control gets the same chance. One seed each: a pair costs about 45 minutes on 2 cores.
+# A fall must cost more than 30 s of walking gains (3 m = 0.1 m/s for 30 s), and falling early more
+# than falling late, or the search trades the +10 degree slope for speed on the other two.
 _RANGE_SLOPES = (-10.0, 0.0, 10.0)
+_RANGE = dict(population=32, generations=16, episode=30.0, slope_task=True, seeds=1, fall_penalty=3.0,
+              early_fall_penalty=1.5)
 KINDS: dict[str, Variant] = {
     "open": Variant("flat", False),
     "feedback": Variant("flat", True),
     "slopefb": Variant("slope", True, slope_task=True),                       # -6, 0, +6 degrees
     "widefb": Variant("slope", True, (-10.0, 0.0, 8.0), slope_task=True),     # beyond the CPG's uphill limit
-    "rangeopen": Variant("slope", False, _RANGE_SLOPES, 32, 16, 30.0, slope_task=True, seeds=1),
-    "rangefb": Variant("slope", True, _RANGE_SLOPES, 32, 16, 30.0, slope_task=True, seeds=1),
+    "rangeopen": Variant("slope", False, _RANGE_SLOPES, **_RANGE),
+    "rangefb": Variant("slope", True, _RANGE_SLOPES, **_RANGE),
 }
 SLOPE_KINDS = ("open", "feedback", "slopefb", "widefb", "rangeopen", "rangefb")
 
@@ -107,7 +113,9 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
     else:
         settings = settings_from_preset(variant.preset, population=population, generations=generations,
                                         seed=seed, feedback=variant.feedback, duration=episode,
-                                        seed_with_baseline=config.seed_baseline, slopes=variant.slopes)
+                                        seed_with_baseline=config.seed_baseline, slopes=variant.slopes,
+                                        fall_penalty=variant.fall_penalty,
+                                        early_fall_penalty=variant.early_fall_penalty)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)

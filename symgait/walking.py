@@ -3,15 +3,20 @@
 A task is plain data (``WalkTask``) plus plain functions of episodes. The fitness of a gait is the mean
 over the task's conditions (flat ground, slopes, the course) of the episode score
 
-    score = distance - DRIFT_WEIGHT * |lateral_drift| - fall_penalty - ENERGY_WEIGHT * energy_term
+    score = distance - drift_weight * |lateral_drift| - fall_cost - energy_weight * energy_term
 
     distance      forward displacement of the centre of mass along the course (m)
-    fall_penalty  0 if the robot stayed up, else FALL_PENALTY + FALL_PENALTY * (1 - fall_time / duration)
-                  (m: an early fall costs more than a late one)
+    fall_cost     0 if the robot stayed up, else fall_penalty + early_fall_penalty * (1 - fall_time / duration)
+                  (m; duration is the task's episode length, so with early_fall_penalty > 0 an early
+                  fall costs more than a late one)
     energy_term   cost of transport, only when the task's energy_weight > 0
 
 and an invalid episode (NaN targets, exploding state) scores ``INVALID_SCORE``. The stride duration
 is fixed by the task: GP searches the formulas only. This text is saved with every run.
+
+Until December 2026 the text said ``fall_penalty * (2 - fall_time/duration)`` but divided by the
+episode's own simulated time, which ends at the fall: every fall cost exactly ``fall_penalty``. That is
+what the default (early_fall_penalty 0) still computes, so runs made before then resume and reproduce.
 """
 
 from __future__ import annotations
@@ -31,12 +36,12 @@ __all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "FITNESS_FORMULA",
 
 INVALID_SCORE = -5.0
 # A fall costs more than any gait gains in an episode (1 m; 0.05 m/s walks 0.5 m in 10 s), so
-# a gait that lunges forward and falls never beats one that stays up.
+# a gait that lunges forward and falls never beats one that stays up. Longer episodes need more.
 FALL_PENALTY = 1.0
 FITNESS_FORMULA = (
     "fitness = mean over conditions of [distance - drift_weight*|lateral_drift| "
-    f"- (fell ? {FALL_PENALTY:g}*(2 - fall_time/duration) : 0) - energy_weight*cost_of_transport]; "
-    f"invalid episode = {INVALID_SCORE}"
+    "- (fell ? fall_penalty + early_fall_penalty*(1 - fall_time/episode_duration) : 0) "
+    f"- energy_weight*cost_of_transport]; invalid episode = {INVALID_SCORE}"
 )
 
 DEFAULT_EVOLVED_DOFS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
@@ -58,6 +63,8 @@ class WalkTask:
     drift_weight: float = 0.5
     energy_weight: float = 0.0
     amplitude: float = 0.15
+    fall_penalty: float = FALL_PENALTY
+    early_fall_penalty: float = 0.0
 
     def __post_init__(self):
         if not (self.duration > 0 and math.isfinite(self.duration)):
@@ -74,6 +81,10 @@ class WalkTask:
                 raise ValueError(f"unknown leg DOF {dof!r}; choose from {', '.join(LEG_DOFS)}")
         if not (self.amplitude > 0 and math.isfinite(self.amplitude)):
             raise ValueError(f"amplitude must be a positive number of radians, got {self.amplitude}")
+        for name in ("fall_penalty", "early_fall_penalty"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number of metres >= 0, got {value}")
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
 
@@ -105,17 +116,18 @@ class WalkTask:
         return cls(**fields)
 
 
-def episode_score(result, *, drift_weight: float, energy_weight: float = 0.0) -> float:
-    """The score of one episode, as in the module docstring."""
+def episode_score(result, task: WalkTask) -> float:
+    """The score of one episode of the task, as in the module docstring."""
     if result.invalid:
         return INVALID_SCORE
-    score = float(result.distance) - drift_weight * abs(float(result.lateral_drift))
+    score = float(result.distance) - task.drift_weight * abs(float(result.lateral_drift))
     if result.fell:
-        frac = min(1.0, max(0.0, (result.fall_time or 0.0) / result.duration)) if result.duration else 0.0
-        score -= FALL_PENALTY + FALL_PENALTY * (1.0 - frac)
-    if energy_weight > 0:
+        # The episode stops at the fall, so the fraction lost is measured against the task's duration.
+        lost = 1.0 - min(1.0, max(0.0, (result.fall_time or 0.0) / task.duration))
+        score -= task.fall_penalty + task.early_fall_penalty * lost
+    if task.energy_weight > 0:
         cot = result.cost_of_transport
-        score -= energy_weight * (cot if cot is not None and math.isfinite(cot) else 10.0)
+        score -= task.energy_weight * (cot if cot is not None and math.isfinite(cot) else 10.0)
     return score if math.isfinite(score) else INVALID_SCORE
 
 

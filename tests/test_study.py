@@ -72,3 +72,15 @@ def test_the_slope_sweep_extends_past_an_end_the_cpg_walks(tmp_path):
     assert sorted(table[table["controller"] == "baseline"]["slope"]) == [-4.0, -2.0, 0.0, 2.0, 4.0]
     ranges = pd.read_csv(tmp_path / "slopes" / "walkable_range.csv").set_index("controller")
     assert (ranges.loc["baseline", "walks_from"], ranges.loc["baseline", "walks_to"]) == (-4.0, 4.0)
+
+
+def test_the_widest_feedback_range_is_chosen_for_export(tmp_path):
+    from symgait.study import _widest_feedback_range
+
+    config = StudyConfig(results_dir=tmp_path)
+    assert _widest_feedback_range(config) is None  # no sweep yet
+    (tmp_path / "slopes").mkdir()
+    pd.DataFrame([{"controller": "baseline", "width_deg": 30.0}, {"controller": "rangeopen-s0", "width_deg": 25.0},
+                  {"controller": "slopefb-s0", "width_deg": 15.0}, {"controller": "rangefb-s0", "width_deg": 18.0},
+                  {"controller": "feedback-s1", "width_deg": None}]).to_csv(tmp_path / "slopes" / "walkable_range.csv")
+    assert _widest_feedback_range(config) == "rangefb-s0"

@@ -36,25 +36,56 @@ def test_every_task_honours_the_contract(name):
 def _episode(**kw):
     base = dict(invalid=None, distance=0.5, lateral_drift=0.1, fell=False, fall_time=None, duration=10.0,
                 cost_of_transport=1.0)
-    return SimpleNamespace(**{**base, **kw})
+    episode = {**base, **kw}
+    if episode["fell"]:
+        episode["duration"] = episode["fall_time"]  # as in run_episode: the episode stops at the fall
+    return SimpleNamespace(**episode)
+
+
+TEN_SECONDS = WalkTask(name="t", duration=10.0)
 
 
 def test_score_rewards_distance_and_penalises_drift_falls_and_invalid_episodes():
-    assert episode_score(_episode(), drift_weight=0.5) == pytest.approx(0.45)
-    early = episode_score(_episode(fell=True, fall_time=2.0), drift_weight=0.5)
-    late = episode_score(_episode(fell=True, fall_time=9.0), drift_weight=0.5)
-    assert early < late < 0.45 - FALL_PENALTY
-    assert episode_score(_episode(invalid="NaN target"), drift_weight=0.5) == INVALID_SCORE
-    # a lunge that covers a metre and falls never beats standing still
-    assert episode_score(_episode(distance=1.0, lateral_drift=0.0, fell=True, fall_time=9.9),
-                         drift_weight=0.5) < episode_score(_episode(distance=0.0, lateral_drift=0.0),
-                                                           drift_weight=0.5)
+    assert episode_score(_episode(), TEN_SECONDS) == pytest.approx(0.45)
+    # by default every fall costs the same (as in runs made before the early-fall term existed)
+    early = episode_score(_episode(fell=True, fall_time=2.0), TEN_SECONDS)
+    late = episode_score(_episode(fell=True, fall_time=9.0), TEN_SECONDS)
+    assert early == late == pytest.approx(0.45 - FALL_PENALTY)
+    assert episode_score(_episode(invalid="NaN target"), TEN_SECONDS) == INVALID_SCORE
+    # a lunge that falls never beats standing still unless it covers more than the fall penalty
+    assert episode_score(_episode(distance=0.95 * FALL_PENALTY, lateral_drift=0.0, fell=True, fall_time=9.9),
+                         TEN_SECONDS) < episode_score(_episode(distance=0.0, lateral_drift=0.0), TEN_SECONDS)
+
+
+def test_an_early_fall_costs_more_when_the_task_says_so():
+    task = replace(TEN_SECONDS, fall_penalty=3.0, early_fall_penalty=1.5)
+    early = episode_score(_episode(fell=True, fall_time=2.0), task)
+    late = episode_score(_episode(fell=True, fall_time=9.0), task)
+    assert early == pytest.approx(0.45 - 3.0 - 1.5 * 0.8)
+    assert late == pytest.approx(0.45 - 3.0 - 1.5 * 0.1)
+    # the worst fall still scores above an invalid episode
+    assert episode_score(_episode(distance=-0.2, lateral_drift=0.0, fell=True, fall_time=0.0), task) > INVALID_SCORE
+
+
+def test_the_fall_time_of_a_real_episode_counts_against_the_task_duration():
+    # The CPG falls on +10 degrees after about 3 s; the episode ends there (the cause of the old constant penalty).
+    from symgait.cpg import baseline_controller
+    from symgait.sim import WorldConfig, run_episode
+
+    result = run_episode(baseline_controller(), WorldConfig(slope_deg=10.0), 8.0, record=False)
+    assert result.fell and result.duration == pytest.approx(result.fall_time)
+    task = WalkTask(name="t", slopes=(10.0,), duration=8.0, fall_penalty=1.0, early_fall_penalty=2.0)
+    expected = (result.distance - 0.5 * abs(result.lateral_drift) - 1.0
+                - 2.0 * (1.0 - result.fall_time / 8.0))
+    assert episode_score(result, task) == pytest.approx(expected)
+    assert episode_score(result, task) < episode_score(result, replace(task, early_fall_penalty=0.0)) - 0.5
 
 
 @pytest.mark.parametrize("overrides, message", [
     ({"duration": -1.0}, "duration"), ({"stride_duration": 0.0}, "stride duration"),
     ({"slopes": (45.0,)}, "slopes"), ({"evolved_dofs": ("elbow",)}, "unknown leg DOF"),
-    ({"amplitude": 0.0}, "amplitude"),
+    ({"amplitude": 0.0}, "amplitude"), ({"fall_penalty": -1.0}, "fall_penalty"),
+    ({"early_fall_penalty": float("nan")}, "early_fall_penalty"),
 ])
 def test_bad_task_settings_say_what_to_fix(overrides, message):
     with pytest.raises(ValueError, match=message):

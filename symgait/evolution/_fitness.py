@@ -34,8 +34,7 @@ def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
     """(fitness, metrics, episode results) of a GaitSpec on the task's conditions."""
     controller = FormulaController(spec)  # stateless: one lambdified controller serves every condition
     results = [_simulation(config).run(controller, task.duration, record=False) for config in task.world_configs()]
-    scores = [episode_score(r, drift_weight=task.drift_weight, energy_weight=task.energy_weight)
-              for r in results]
+    scores = [episode_score(r, task) for r in results]
     fitness = sum(scores) / len(scores)
     metrics = {key: plain(getattr(results[0], key)) for key in EPISODE_METRICS}
     if len(results) > 1:

@@ -83,7 +83,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          generations: int | None = None, seed: int = 0, feedback: bool | None = None,
                          slope: float | None = None, stride_duration: float | None = None,
                          duration: float | None = None, seed_with_baseline: bool = False,
-                         timeout: float | None = None, slopes: tuple[float, ...] | None = None) -> EvolveSettings:
+                         timeout: float | None = None, slopes: tuple[float, ...] | None = None,
+                         fall_penalty: float | None = None, early_fall_penalty: float | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix."""
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -95,6 +96,9 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["duration"] = duration
     if stride_duration is not None:
         overrides["stride_duration"] = stride_duration
+    for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty)):
+        if value is not None:
+            overrides[name] = float(value)
     if slopes is not None:
         overrides["slopes"] = tuple(float(x) for x in slopes)
         overrides["course"] = None
