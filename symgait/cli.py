@@ -125,6 +125,9 @@ def _world_label(world) -> str:
 @click.option("--slope", type=float, default=None, help="Evolve on this slope (degrees) instead of the preset's ground.")
 @click.option("--stride-duration", type=float, default=None, help="Fixed stride duration T (s).")
 @click.option("--duration", type=float, default=None, help="Simulated seconds per episode.")
+@click.option("--fall-penalty", type=float, default=None, help="Metres a fall costs (default 1).")
+@click.option("--early-fall-penalty", type=float, default=None,
+              help="Metres more for a fall at the start, scaled by the fraction of the episode lost (default 0).")
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core; 0: in-process).")
 @click.option("--scheduler", default=None, help="Evaluate on an existing Dask cluster at tcp://HOST:PORT.")
@@ -133,8 +136,8 @@ def _world_label(world) -> str:
               help="Run directory (default: runs/<preset>-seed<S>-<time>).")
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
-def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, seed_baseline,
-           workers, scheduler, dask_local, run_dir, resume, quiet):
+def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, fall_penalty,
+           early_fall_penalty, seed_baseline, workers, scheduler, dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
@@ -154,7 +157,8 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
     try:
         if resume:
             given = {"--population": population, "--generations": generations, "--slope": slope,
-                     "--stride-duration": stride_duration, "--duration": duration}
+                     "--stride-duration": stride_duration, "--duration": duration,
+                     "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty}
             clash = [k for k, v in given.items() if v is not None]
             if clash:
                 raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
@@ -163,7 +167,8 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
         else:
             settings = settings_from_preset(preset, population=population, generations=generations, seed=seed,
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,
-                                            duration=duration, seed_with_baseline=seed_baseline)
+                                            duration=duration, seed_with_baseline=seed_baseline,
+                                            fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty)
             if run_dir is None:
                 import datetime as dt
 

@@ -107,6 +107,8 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tiny_run, tmp_path, runs
     (["--resume"], "no runs found"),
     (["--workers", "-1"], "--workers"),
     (["--scheduler", "localhost"], "tcp://HOST:PORT"),
+    (["--fall-penalty", "-1"], "--fall-penalty"),
+    (["--early-fall-penalty", "nan"], "--early-fall-penalty"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message, runs_env):
     proc = symgait("evolve", *args, env=runs_env, check=False)

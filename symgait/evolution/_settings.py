@@ -98,6 +98,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["stride_duration"] = stride_duration
     for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty)):
         if value is not None:
+            if not (math.isfinite(value) and value >= 0):
+                raise SettingsError(f"--{name.replace('_', '-')} must be a number of metres >= 0, got {value}")
             overrides[name] = float(value)
     if slopes is not None:
         overrides["slopes"] = tuple(float(x) for x in slopes)
