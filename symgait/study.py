@@ -210,8 +210,17 @@ def _write(directory: Path, name: str, table: pd.DataFrame, command: str, config
     note = (f"Command: `{command}`  \nBudget: seeds 0..{config.seeds - 1} (slope task 0..{config.slope_seeds - 1}), "
             f"population {config.population}, "
             f"{config.generations} generations, {config.episode:g} s evolution episodes, "
-            f"{config.evaluation:g} s evaluation episodes.\n\n")
-    atomic_write_text(md, note + markdown_table(table) + "\n")
+            f"{config.evaluation:g} s evaluation episodes.")
+    names = set(table["controller"]) if "controller" in table else set()
+    for kind, variant in KINDS.items():
+        if any(str(n).startswith(kind + "-s") for n in names) and variant.budget(config) != (
+                config.population, config.generations, config.episode):
+            population, generations, episode = variant.budget(config)
+            note += (f"  \n{kind}: its own budget, population {population}, {generations} generations, "
+                     f"{episode:g} s episodes on {', '.join(f'{x:g}' for x in variant.slopes or ())} degrees"
+                     + (f", fall penalty {variant.fall_penalty:g} m + {variant.early_fall_penalty:g} m x "
+                        "fraction of the episode lost" if variant.fall_penalty is not None else "") + ".")
+    atomic_write_text(md, note + "\n\n" + markdown_table(table) + "\n")
     return [csv, md]
 
 
