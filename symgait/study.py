@@ -57,6 +57,17 @@ class Variant:
         return (self.population or config.population, self.generations or config.generations,
                 self.episode or config.episode)
 
+    def own_budget_note(self, kind: str, config: "StudyConfig") -> str | None:
+        """A table note for a variant whose budget differs from the StudyConfig's, else None."""
+        population, generations, episode = self.budget(config)
+        if (population, generations, episode) == (config.population, config.generations, config.episode):
+            return None
+        penalty = (f", fall penalty {self.fall_penalty:g} m + {self.early_fall_penalty or 0:g} m x fraction of "
+                   "the episode lost" if self.fall_penalty is not None else "")
+        slopes = ", ".join(f"{x:g}" for x in self.slopes or ())
+        return (f"{kind}: its own budget, population {population}, {generations} generations, "
+                f"{episode:g} s episodes on {slopes} degrees{penalty}.")
+
 
 # The range pair is trained on both ends of the sweep, with episodes as long as the comparison's (10 s and
 # 15 s let gaits through that fall after 13 s and 24 s) and a larger budget, the same for both, so that the
@@ -74,7 +85,14 @@ KINDS: dict[str, Variant] = {
     "rangeopen": Variant("slope", False, _RANGE_SLOPES, **_RANGE),
     "rangefb": Variant("slope", True, _RANGE_SLOPES, **_RANGE),
 }
-SLOPE_KINDS = ("open", "feedback", "slopefb", "widefb", "rangeopen", "rangefb")
+ALL_KINDS = tuple(KINDS)
+SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)
+
+
+def _kind_of(controller: str) -> str | None:
+    """The variant of a study controller name ``<kind>-s<seed>``; None for the baseline and references."""
+    kind, sep, seed = controller.rpartition("-s")
+    return kind if sep and seed.isdigit() and kind in KINDS else None
 
 
 @dataclass(frozen=True)
@@ -211,15 +229,11 @@ def _write(directory: Path, name: str, table: pd.DataFrame, command: str, config
             f"population {config.population}, "
             f"{config.generations} generations, {config.episode:g} s evolution episodes, "
             f"{config.evaluation:g} s evaluation episodes.")
-    names = set(table["controller"]) if "controller" in table else set()
+    kinds = {_kind_of(str(n)) for n in table["controller"]} if "controller" in table else set()
     for kind, variant in KINDS.items():
-        if any(str(n).startswith(kind + "-s") for n in names) and variant.budget(config) != (
-                config.population, config.generations, config.episode):
-            population, generations, episode = variant.budget(config)
-            note += (f"  \n{kind}: its own budget, population {population}, {generations} generations, "
-                     f"{episode:g} s episodes on {', '.join(f'{x:g}' for x in variant.slopes or ())} degrees"
-                     + (f", fall penalty {variant.fall_penalty:g} m + {variant.early_fall_penalty:g} m x "
-                        "fraction of the episode lost" if variant.fall_penalty is not None else "") + ".")
+        own = variant.own_budget_note(kind, config) if kind in kinds else None
+        if own:
+            note += "  \n" + own
     atomic_write_text(md, note + "\n\n" + markdown_table(table) + "\n")
     return [csv, md]
 
@@ -313,7 +327,7 @@ def _beyond_ends(rows: pd.DataFrame, step: float, limit: float = SWEEP_LIMIT) ->
     return out
 
 
-def run_slopes(config: StudyConfig, progress=None, *, kinds=SLOPE_KINDS,
+def run_slopes(config: StudyConfig, progress=None, *, kinds=ALL_KINDS,
                slopes=SLOPES, limit: float = SWEEP_LIMIT) -> list[Path]:
     """Experiment 2 (and 3's comparison): every controller on slopes; walkable range per controller.
 
@@ -330,8 +344,8 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=SLOPE_KINDS,
     table = _evaluate(config, [job(name, s) for name in specs for s in slopes])
     # A controller that walks an end of the sweep has its boundary beyond it: follow it there, so that
     # two gaits that both walk -10..+10 are not reported as equal when one of them walks further.
+    step = slopes[1] - slopes[0] if len(slopes) > 1 else 2.0
     while True:
-        step = slopes[1] - slopes[0] if len(slopes) > 1 else 2.0
         more = [job(name, s) for name, rows in table.groupby("controller", sort=False)
                 for s in _beyond_ends(rows, step, limit)]
         if not more:
@@ -365,14 +379,13 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=SLOPE_KINDS,
 def run_slope_evolution(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 3: evolve on the slope tasks (their comparison is in run_slopes), seed by seed so that
     an interrupted study has matched open-loop and feedback runs."""
-    kinds = SLOPE_KINDS[2:]
-    return [_evolved(config, kind, seed, progress) for seed in range(config.slope_seeds) for kind in kinds
-            if seed in _seeds(config, kind)]
+    return [_evolved(config, kind, seed, progress) for seed in range(config.slope_seeds)
+            for kind in SLOPE_TASK_KINDS if seed in _seeds(config, kind)]
 
 
 def run_course(config: StudyConfig, progress=None) -> list[Path]:
     """Experiment 4: distance and falls on the up/flat/down course."""
-    specs = study_controllers(config, kinds=SLOPE_KINDS, progress=progress, references=True)
+    specs = study_controllers(config, kinds=ALL_KINDS, progress=progress, references=True)
     jobs = [(name, gait_to_dict(spec), {"course": "updown"}, config.evaluation, {}) for name, spec in specs.items()]
     table = _evaluate(config, jobs)
     return _write(Path(config.results_dir) / "course", "course",
@@ -388,13 +401,11 @@ def run_functional(config: StudyConfig, progress=None) -> list[Path]:
     flat_csv = Path(config.results_dir) / "flat" / "flat.csv"
     if not flat_csv.is_file():
         run_flat(config, progress)
-    flat = pd.read_csv(flat_csv)
     specs = study_controllers(config, progress=progress)
     chosen = {"baseline": specs["baseline"]}
     for kind in ("open", "feedback"):
-        rows = flat[flat["controller"].str.startswith(kind + "-")]
-        if len(rows):
-            best = rows.sort_values("distance", ascending=False).iloc[0]["controller"]
+        best = _best_of_flat(config, kind, include_falls=True)
+        if best:
             chosen[best] = specs[best]
     results = {name: run_episode(FormulaController(spec), WorldConfig(), config.evaluation)
                for name, spec in chosen.items()}
@@ -409,9 +420,10 @@ def run_functional(config: StudyConfig, progress=None) -> list[Path]:
     return [path, *_write(directory, "functional", table, _command("functional", config), config)]
 
 
-def _best_of_flat(config: StudyConfig, kind: str) -> str | None:
+def _best_of_flat(config: StudyConfig, kind: str, *, include_falls: bool = False) -> str | None:
+    """The controller of this kind that went furthest in the flat-ground table (by default, without falling)."""
     flat = pd.read_csv(Path(config.results_dir) / "flat" / "flat.csv")
-    rows = flat[flat["controller"].str.startswith(kind + "-") & ~flat["fell"].astype(bool)]
+    rows = flat[(flat["controller"].map(_kind_of) == kind) & (include_falls | ~flat["fell"].astype(bool))]
     return None if rows.empty else str(rows.sort_values("distance", ascending=False).iloc[0]["controller"])
 
 
@@ -421,8 +433,7 @@ def _widest_feedback_range(config: StudyConfig) -> str | None:
     if not path.is_file():
         return None
     ranges = pd.read_csv(path).dropna(subset=["width_deg"])
-    feedback = ranges[ranges["controller"].map(lambda n: n.split("-s")[0] in KINDS
-                                               and KINDS[n.split("-s")[0]].feedback)]
+    feedback = ranges[ranges["controller"].map(lambda n: _kind_of(n) is not None and KINDS[_kind_of(n)].feedback)]
     return None if feedback.empty else str(feedback.sort_values("width_deg", ascending=False,
                                                                 kind="stable").iloc[0]["controller"])
 
@@ -441,7 +452,7 @@ def run_export(config: StudyConfig, progress=None, *, generated: Path | None = N
     widest = _widest_feedback_range(config)
     if widest and widest not in chosen:
         chosen.append(widest)
-    specs = study_controllers(config, kinds=SLOPE_KINDS if widest else ("open", "feedback"), progress=progress)
+    specs = study_controllers(config, kinds=ALL_KINDS if widest else ("open", "feedback"), progress=progress)
     generated = Path(generated) if generated is not None else project_root() / "generated"
     rows, paths = [], []
     for name in chosen:
