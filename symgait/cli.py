@@ -43,7 +43,7 @@ def cli():
 # ----------------------------------------------------------------------------- simulate
 @cli.command()
 @click.option("--controller", "controller_name", default="baseline", show_default=True,
-              help="'baseline' (the hand-tuned CPG), an exported controller (.py or .c), a gait.json, "
+              help="'baseline' (the hand-tuned CPG), cpg-short, cpg-short-fb, an exported controller (.py or .c), a gait.json, "
                    "'best' or a run directory.")
 @click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
 @click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
@@ -129,6 +129,8 @@ def _world_label(world) -> str:
 @click.option("--early-fall-penalty", type=float, default=None,
               help="Metres more for a fall at the start, scaled by the fraction of the episode lost (default 0).")
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
+@click.option("--seed-gait", default=None,
+              help="Put this hand-tuned gait into the initial population: baseline, cpg-short or cpg-short-fb.")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core; 0: in-process).")
 @click.option("--scheduler", default=None, help="Evaluate on an existing Dask cluster at tcp://HOST:PORT.")
 @click.option("--dask-local", type=int, default=None, help="Start a local Dask cluster of N workers.")
@@ -137,7 +139,7 @@ def _world_label(world) -> str:
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, fall_penalty,
-           early_fall_penalty, seed_baseline, workers, scheduler, dask_local, run_dir, resume, quiet):
+           early_fall_penalty, seed_baseline, seed_gait, workers, scheduler, dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
@@ -158,7 +160,8 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
         if resume:
             given = {"--population": population, "--generations": generations, "--slope": slope,
                      "--stride-duration": stride_duration, "--duration": duration,
-                     "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty}
+                     "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
+                     "--seed-gait": seed_gait}
             clash = [k for k, v in given.items() if v is not None]
             if clash:
                 raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
@@ -168,7 +171,8 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
             settings = settings_from_preset(preset, population=population, generations=generations, seed=seed,
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,
                                             duration=duration, seed_with_baseline=seed_baseline,
-                                            fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty)
+                                            fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
+                                            seed_gait=seed_gait)
             if run_dir is None:
                 import datetime as dt
 

@@ -24,10 +24,13 @@ import sympy
 
 from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
 from symgait.operators import bell
+from symgait.sensors import FEEDBACK_INPUTS
 
-__all__ = ["CPGParams", "BASELINE", "baseline_spec", "baseline_controller"]
+__all__ = ["CPGParams", "BASELINE", "SHORT_STEP", "PITCH_FEEDBACK_GAIN", "baseline_spec", "baseline_controller",
+           "short_step_spec", "pitch_feedback_spec", "HAND_TUNED", "hand_tuned_spec"]
 
 _PHI = INPUT_SYMBOLS[0]
+_PITCH = INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("pitch")]
 
 
 @dataclass(frozen=True)
@@ -93,3 +96,37 @@ def baseline_spec(params: CPGParams = BASELINE, *, name: str = "baseline") -> Ga
 
 def baseline_controller(params: CPGParams = BASELINE) -> FormulaController:
     return FormulaController(baseline_spec(params))
+
+
+# The slope references (results/slopes). Cutting the leg swing from 0.112 to 0.03 rad is what lets the CPG
+# walk uphill: 0.06 walks +8 degrees, 0.03 walks +10 (the largest found to), at a quarter of the speed.
+SHORT_STEP = BASELINE.replace(compass=0.03)
+# Hip-pitch feedback on torso pitch, ``hip_pitch += k * pitch`` (a hip strategy: the torso pitching forward,
+# as it does downhill, extends the hips and brings it back). Measured on the short-step CPG in 30 s
+# episodes: k = 0.15 walks down to -15 degrees, 0.7 and 1.0 to -16 (the open-loop gait falls at -15);
+# 1.5 falls at -16 and at +10; the opposite sign falls at -10. Uphill it changes nothing: +11 still falls.
+PITCH_FEEDBACK_GAIN = 1.0
+
+
+def short_step_spec(*, name: str = "cpg-short") -> GaitSpec:
+    """The hand-tuned CPG with short steps: an open-loop reference for the slope experiments."""
+    return baseline_spec(SHORT_STEP, name=name)
+
+
+def pitch_feedback_spec(gain: float = PITCH_FEEDBACK_GAIN, *, name: str = "cpg-short-fb") -> GaitSpec:
+    """The short-step CPG with hand-tuned torso-pitch feedback on hip pitch: a feedback reference."""
+    spec = short_step_spec(name=name)
+    formulas = dict(spec.formulas)
+    formulas["hip_pitch"] = formulas["hip_pitch"] + gain * _PITCH
+    return replace(spec, formulas=formulas)
+
+
+# The hand-tuned gaits by name: controllers of `symgait simulate`, seeds of an evolution (--seed-gait).
+HAND_TUNED = {"baseline": baseline_spec, "cpg-short": short_step_spec, "cpg-short-fb": pitch_feedback_spec}
+
+
+def hand_tuned_spec(name: str) -> GaitSpec:
+    try:
+        return HAND_TUNED[name]()
+    except KeyError:
+        raise ValueError(f"unknown hand-tuned gait {name!r}; choose from {', '.join(HAND_TUNED)}") from None

@@ -1,6 +1,7 @@
 """Turn what a user names on the command line into a controller or a gait.
 
-Names: ``baseline`` (the hand-tuned CPG), a ``gait.json`` or genome file, an exported controller
+Names: ``baseline`` (the hand-tuned CPG) and the other hand-tuned gaits of ``symgait.cpg.HAND_TUNED``
+(``cpg-short``, ``cpg-short-fb``), a ``gait.json`` or genome file, an exported controller
 (``.py`` or ``.c``), ``best`` (the top of the latest run's hall of fame) or a run directory.
 """
 
@@ -28,10 +29,12 @@ def resolve_gait(name: str, *, rank: int = 1):
     """The GaitSpec behind a name (baseline, gait/genome JSON, best, run directory) and a label."""
     from symgait.serialize import FormatError, gait_from_dict
 
-    if name == "baseline":
-        from symgait.cpg import baseline_spec
+    from symgait.cpg import HAND_TUNED, hand_tuned_spec
 
-        return baseline_spec(), "baseline CPG"
+    if name == "baseline":
+        return hand_tuned_spec(name), "baseline CPG"
+    if name in HAND_TUNED:
+        return hand_tuned_spec(name), name
     if name == "best" or Path(name).is_dir():
         from symgait.evolution import gait_from_run
         from symgait.runs import RunError
@@ -52,8 +55,8 @@ def resolve_gait(name: str, *, rank: int = 1):
         except FormatError as exc:
             raise ResolveError(f"{path}: {exc}") from None
     if not path.exists():
-        raise ResolveError(f"unknown controller {name!r}: not 'baseline', 'best', a run directory "
-                           "or an existing file")
+        raise ResolveError(f"unknown controller {name!r}: not a hand-tuned gait "
+                           f"({', '.join(HAND_TUNED)}), 'best', a run directory or an existing file")
     raise ResolveError(f"{name!r} is not a gait: give a .json gait or genome, or use it as an "
                        "exported controller (.py or .c)")
 

@@ -52,6 +52,7 @@ class Variant:
     seeds: int | None = None        # at most this many seeds, whatever the StudyConfig asks
     fall_penalty: float | None = None         # None: the preset's (see symgait.walking)
     early_fall_penalty: float | None = None
+    seed_gait: str = "baseline"               # the hand-tuned gait seeded (symgait.cpg.HAND_TUNED)
 
     def budget(self, config: "StudyConfig") -> tuple[int, int, float]:
         return (self.population or config.population, self.generations or config.generations,
@@ -65,8 +66,9 @@ class Variant:
         penalty = (f", fall penalty {self.fall_penalty:g} m + {self.early_fall_penalty or 0:g} m x fraction of "
                    "the episode lost" if self.fall_penalty is not None else "")
         slopes = ", ".join(f"{x:g}" for x in self.slopes or ())
+        seeded = f", seeded with {self.seed_gait}" if self.seed_gait != "baseline" else ""
         return (f"{kind}: its own budget, population {population}, {generations} generations, "
-                f"{episode:g} s episodes on {slopes} degrees{penalty}.")
+                f"{episode:g} s episodes on {slopes} degrees{penalty}{seeded}.")
 
 
 # The range pair is trained on both ends of the sweep, with episodes as long as the comparison's (10 s and
@@ -75,6 +77,7 @@ class Variant:
 # A fall must cost more than 30 s of walking gains (3 m = 0.1 m/s for 30 s), and falling early more
 # than falling late, or the search trades the +10 degree slope for speed on the other two.
 _RANGE_SLOPES = (-10.0, 0.0, 10.0)
+_SHORT_SLOPES = (-16.0, 0.0, 10.0)
 _RANGE = dict(population=32, generations=16, episode=30.0, slope_task=True, seeds=1, fall_penalty=3.0,
               early_fall_penalty=1.5)
 KINDS: dict[str, Variant] = {
@@ -84,6 +87,12 @@ KINDS: dict[str, Variant] = {
     "widefb": Variant("slope", True, (-10.0, 0.0, 8.0), slope_task=True),     # beyond the CPG's uphill limit
     "rangeopen": Variant("slope", False, _RANGE_SLOPES, **_RANGE),
     "rangefb": Variant("slope", True, _RANGE_SLOPES, **_RANGE),
+    # The short-step pair starts from the open-loop gait that walks -14..+10 (cpg-short) and is trained
+    # just beyond its downhill end, where hand-tuned pitch feedback walks (cpg-short-fb, -16..+10) and
+    # the open-loop gait falls: can the search find feedback that widens the range, and the open-loop
+    # control an open-loop way to the same?
+    "shortopen": Variant("slope", False, _SHORT_SLOPES, **{**_RANGE, "seeds": 2}, seed_gait="cpg-short"),
+    "shortfb": Variant("slope", True, _SHORT_SLOPES, **{**_RANGE, "seeds": 2}, seed_gait="cpg-short"),
 }
 ALL_KINDS = tuple(KINDS)
 SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)
@@ -133,7 +142,8 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
                                         seed=seed, feedback=variant.feedback, duration=episode,
                                         seed_with_baseline=config.seed_baseline, slopes=variant.slopes,
                                         fall_penalty=variant.fall_penalty,
-                                        early_fall_penalty=variant.early_fall_penalty)
+                                        early_fall_penalty=variant.early_fall_penalty,
+                                        seed_gait=variant.seed_gait if config.seed_baseline else None)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)
@@ -150,29 +160,14 @@ def _seeds(config: StudyConfig, kind: str) -> range:
     return range(min(n, variant.seeds or n))
 
 
-SHORT_STEP_COMPASS = 0.03  # rad: the CPG's leg swing (0.112) cut to the largest value found to walk +10 degrees
-
-
-def short_step_cpg() -> GaitSpec:
-    """An open-loop reference for the slope experiments: the hand-tuned CPG with short steps.
-
-    Found by hand while setting up the range experiment (compass 0.06 walks +8 degrees, 0.03 walks +10);
-    it shows what an open-loop gait can do on slopes when it gives up speed.
-    """
-    from symgait.cpg import BASELINE, baseline_spec
-
-    return baseline_spec(BASELINE.replace(compass=SHORT_STEP_COMPASS), name="cpg-short")
-
-
 def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=None, *,
                       references: bool = False) -> dict[str, GaitSpec]:
-    """name -> GaitSpec of the baseline (with references, also the short-step CPG) and the best of every
-    evolution of the given kinds."""
-    from symgait.cpg import baseline_spec
+    """name -> GaitSpec of the baseline (with references, also the other hand-tuned gaits: the short-step
+    CPG and its pitch-feedback variant) and the best of every evolution of the given kinds."""
+    from symgait.cpg import HAND_TUNED, hand_tuned_spec
 
-    specs = {"baseline": baseline_spec()}
-    if references:
-        specs["cpg-short"] = short_step_cpg()
+    names = HAND_TUNED if references else ("baseline",)
+    specs = {name: hand_tuned_spec(name) for name in names}
     for kind in kinds:
         for seed in _seeds(config, kind):
             spec, _ = gait_from_run(_evolved(config, kind, seed, progress), rank=1)

@@ -62,3 +62,25 @@ def test_spec_names_every_primitive():
     assert "bell" in text and "sin" in text
     assert not spec.uses_feedback
     assert math.isclose(spec.stride_duration, BASELINE.stride_duration)
+
+
+def test_the_hand_tuned_gaits_are_named_and_only_the_fb_one_reads_sensors():
+    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+
+    assert set(HAND_TUNED) == {"baseline", "cpg-short", "cpg-short-fb"}
+    assert [hand_tuned_spec(n).uses_feedback for n in HAND_TUNED] == [False, False, True]
+    with pytest.raises(ValueError, match="choose from baseline, cpg-short, cpg-short-fb"):
+        hand_tuned_spec("cpg-long")
+
+
+@pytest.mark.parametrize("name, walks", [("cpg-short", False), ("cpg-short-fb", True)])
+def test_pitch_feedback_walks_a_downhill_slope_the_open_loop_gait_falls_on(name, walks):
+    # The measured claim behind the feedback reference (symgait.cpg.PITCH_FEEDBACK_GAIN): on -16 degrees
+    # the short-step CPG falls within seconds, and hip-pitch feedback on torso pitch keeps it walking.
+    from symgait.cpg import hand_tuned_spec
+    from symgait.gait import FormulaController
+
+    r = run_episode(FormulaController(hand_tuned_spec(name)), WorldConfig(slope_deg=-16.0), 12.0, record=False)
+    assert (not r.fell) == walks
+    if walks:
+        assert r.velocity > 0.01

@@ -109,6 +109,8 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tiny_run, tmp_path, runs
     (["--scheduler", "localhost"], "tcp://HOST:PORT"),
     (["--fall-penalty", "-1"], "--fall-penalty"),
     (["--early-fall-penalty", "nan"], "--early-fall-penalty"),
+    (["--seed-gait", "nope"], "--seed-gait must be one of baseline, cpg-short"),
+    (["--seed-gait", "cpg-short-fb", "--no-feedback"], "uses sensory feedback"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message, runs_env):
     proc = symgait("evolve", *args, env=runs_env, check=False)
@@ -151,3 +153,38 @@ def test_dask_local_cluster_gives_the_same_run(tiny_run, tmp_path, runs_env):
     dask_run = tmp_path / "dask"
     symgait("evolve", *TINY, "--dask-local", "2", "--run-dir", dask_run, "--quiet", env=runs_env)
     assert reproducible_state(dask_run) == reproducible_state(run)
+
+
+def test_a_seed_gait_starts_the_population_and_is_saved_with_the_run(tmp_path):
+    import numpy as np
+
+    from symgait.cpg import hand_tuned_spec
+    from symgait.evolution._run import _baseline_genome
+    from symgait.gait import INPUT_SYMBOLS
+    from symgait.gp import GPEngine
+    from symgait.walking import gait_from_formulas
+
+    settings = settings_from_preset("quick", population=4, generations=1, duration=1.0, seed_gait="cpg-short")
+    assert settings.seed_with_baseline and settings.seed_gait == "cpg-short"
+    start_run(settings, tmp_path / "run", options=EvaluatorOptions(workers=0))
+    assert load_run(tmp_path / "run").settings == settings
+    # generation 0 holds the short-step CPG (to the GP's rounding of constants), on its posture
+    engine = GPEngine(config=settings.gp, seed=settings.seed, initial=[_baseline_genome(settings)])
+    seeded = gait_from_formulas(settings.task, engine.population[0].exprs)
+    short = hand_tuned_spec("cpg-short")
+    grid = np.linspace(0.0, 2 * np.pi, 13)
+
+    def curve(spec, dof):
+        return np.array([float(spec.formula(dof).subs(INPUT_SYMBOLS[0], x)) for x in grid])
+
+    for dof in settings.task.evolved_dofs:
+        assert np.allclose(curve(seeded, dof), curve(short, dof), atol=1e-3), dof
+    assert not np.allclose(curve(seeded, "hip_pitch"), curve(hand_tuned_spec("baseline"), "hip_pitch"), atol=1e-3)
+    assert dict(settings.task.posture) == dict(short.posture)
+
+
+def test_old_run_files_without_a_seed_gait_read_as_the_baseline():
+    settings = settings_from_preset("quick", population=4, generations=1, seed_with_baseline=True)
+    data = settings.to_dict()
+    del data["seed_gait"]
+    assert type(settings).from_dict(data).seed_gait == "baseline"

@@ -31,7 +31,7 @@ def test_flat_table_compares_the_cpg_with_evolved_gaits(config):
 def test_slopes_give_a_walkable_range_per_controller(config):
     run_slopes(config, kinds=("open",), slopes=(-4.0, 0.0, 4.0))
     ranges = pd.read_csv(config.results_dir / "slopes" / "walkable_range.csv")
-    assert set(ranges["controller"]) == {"baseline", "cpg-short", "open-s0"}
+    assert set(ranges["controller"]) == {"baseline", "cpg-short", "cpg-short-fb", "open-s0"}
     assert (config.results_dir / "slopes" / "slopes.png").is_file()
 
 

@@ -63,9 +63,9 @@ class RunState:
 
 
 def _baseline_genome(settings: EvolveSettings) -> dict:
-    from symgait.cpg import baseline_spec
+    from symgait.cpg import hand_tuned_spec
 
-    spec = baseline_spec()  # genomes are in units of the task's amplitude (walking.gait_from_formulas)
+    spec = hand_tuned_spec(settings.seed_gait)  # genomes are in units of the task's amplitude (gait_from_formulas)
     return {dof: spec.formula(dof) / settings.task.amplitude for dof in settings.gp.slots}
 
 

@@ -26,6 +26,7 @@ class EvolveSettings:
     seed: int
     seed_with_baseline: bool = False
     timeout: float | None = None  # s per evaluation; None: 30 s + 10x the simulated time
+    seed_gait: str = "baseline"   # the hand-tuned gait (symgait.cpg.HAND_TUNED) seeded when seed_with_baseline
 
     def __post_init__(self):
         if isinstance(self.generations, bool) or not isinstance(self.generations, int) or self.generations < 1:
@@ -34,6 +35,13 @@ class EvolveSettings:
             raise SettingsError(f"--seed must be a non-negative integer, got {self.seed!r}")
         if self.timeout is not None and not (self.timeout > 0 and math.isfinite(self.timeout)):
             raise SettingsError(f"timeout must be a positive number of seconds, got {self.timeout!r}")
+        from symgait.cpg import HAND_TUNED, hand_tuned_spec
+
+        if self.seed_gait not in HAND_TUNED:
+            raise SettingsError(f"--seed-gait must be one of {', '.join(HAND_TUNED)}, got {self.seed_gait!r}")
+        if self.seed_with_baseline and hand_tuned_spec(self.seed_gait).uses_feedback and not self.feedback:
+            raise SettingsError(f"--seed-gait {self.seed_gait} uses sensory feedback: add --feedback or seed "
+                                "an open-loop gait")
 
     @property
     def feedback(self) -> bool:
@@ -49,7 +57,8 @@ class EvolveSettings:
     def to_dict(self) -> dict:
         return {"preset": self.preset, "task": self.task.to_dict(), "gp": self.gp.to_dict(),
                 "generations": self.generations, "seed": self.seed,
-                "seed_with_baseline": self.seed_with_baseline, "timeout": self.timeout}
+                "seed_with_baseline": self.seed_with_baseline, "timeout": self.timeout,
+                "seed_gait": self.seed_gait}
 
     @classmethod
     def from_dict(cls, data: dict) -> "EvolveSettings":
@@ -57,7 +66,7 @@ class EvolveSettings:
             return cls(preset=str(data["preset"]), task=WalkTask.from_dict(data["task"]),
                        gp=GPConfig.from_dict(data["gp"]), generations=data["generations"],
                        seed=data["seed"], seed_with_baseline=bool(data.get("seed_with_baseline", False)),
-                       timeout=data.get("timeout"))
+                       timeout=data.get("timeout"), seed_gait=str(data.get("seed_gait", "baseline")))
         except (KeyError, TypeError) as exc:
             raise SettingsError(f"run settings are incomplete or malformed ({exc})") from None
 
@@ -84,7 +93,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          slope: float | None = None, stride_duration: float | None = None,
                          duration: float | None = None, seed_with_baseline: bool = False,
                          timeout: float | None = None, slopes: tuple[float, ...] | None = None,
-                         fall_penalty: float | None = None, early_fall_penalty: float | None = None) -> EvolveSettings:
+                         fall_penalty: float | None = None, early_fall_penalty: float | None = None,
+                         seed_gait: str | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix."""
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -109,19 +119,25 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
             raise SettingsError(f"--slope must be within +/-30 degrees, got {slope}")
         overrides["slopes"] = (float(slope),)
         overrides["course"] = None
+    if seed_gait is not None:
+        seed_with_baseline = True
+    seed_gait = seed_gait or "baseline"
+    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+
+    if seed_gait not in HAND_TUNED:
+        raise SettingsError(f"--seed-gait must be one of {', '.join(HAND_TUNED)}, got {seed_gait!r}")
     if seed_with_baseline:
         # The seeded CPG must run as hand-tuned: its crouch and lean become the task's posture.
-        from symgait.cpg import baseline_spec
-
-        overrides["posture"] = dict(baseline_spec().posture)
-        overrides.setdefault("stride_duration", baseline_spec().stride_duration)
+        seed_spec = hand_tuned_spec(seed_gait)
+        overrides["posture"] = dict(seed_spec.posture)
+        overrides.setdefault("stride_duration", seed_spec.stride_duration)
     try:
         task = make_task(task_name, **overrides)
         gp = _gp(population or pop, fb if feedback is None else feedback)
         if gp.elite >= gp.population_size:
             gp = replace(gp, elite=gp.population_size - 1)
         return EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
-                              seed_with_baseline=seed_with_baseline, timeout=timeout)
+                              seed_with_baseline=seed_with_baseline, timeout=timeout, seed_gait=seed_gait)
     except SettingsError:
         raise
     except ValueError as exc:
