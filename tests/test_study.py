@@ -84,3 +84,27 @@ def test_the_widest_feedback_range_is_chosen_for_export(tmp_path):
                   {"controller": "slopefb-s0", "width_deg": 15.0}, {"controller": "rangefb-s0", "width_deg": 18.0},
                   {"controller": "feedback-s1", "width_deg": None}]).to_csv(tmp_path / "slopes" / "walkable_range.csv")
     assert _widest_feedback_range(config) == "rangefb-s0"
+
+
+def test_a_variant_with_its_own_budget_says_so_and_names_its_seed_gait():
+    from symgait.study import KINDS
+
+    config = StudyConfig()
+    assert KINDS["open"].own_budget_note("open", config) is None
+    note = KINDS["shortfb"].own_budget_note("shortfb", config)
+    assert "population 32, 16 generations, 30 s episodes on -16, 0, 10 degrees" in note
+    assert note.endswith("seeded with cpg-short.")
+    assert "seeded" not in KINDS["rangefb"].own_budget_note("rangefb", config)
+
+
+def test_every_variant_makes_valid_settings_and_open_loop_ones_seed_open_loop_gaits():
+    from symgait.cpg import hand_tuned_spec
+    from symgait.evolution import settings_from_preset
+    from symgait.study import KINDS
+
+    for kind, v in KINDS.items():
+        settings = settings_from_preset(v.preset, feedback=v.feedback, slopes=v.slopes, seed_with_baseline=True,
+                                        seed_gait=v.seed_gait, fall_penalty=v.fall_penalty,
+                                        early_fall_penalty=v.early_fall_penalty)
+        assert settings.feedback == v.feedback, kind
+        assert v.feedback or not hand_tuned_spec(v.seed_gait).uses_feedback, kind
