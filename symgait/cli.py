@@ -128,6 +128,8 @@ def _world_label(world) -> str:
 @click.option("--fall-penalty", type=float, default=None, help="Metres a fall costs (default 1).")
 @click.option("--early-fall-penalty", type=float, default=None,
               help="Metres more for a fall at the start, scaled by the fraction of the episode lost (default 0).")
+@click.option("--aggregate", default=None,
+              help="How the conditions' scores make the fitness: mean (the default) or min (the worst slope).")
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
 @click.option("--seed-gait", default=None,
               help="Put this hand-tuned gait into the initial population: baseline, cpg-short or cpg-short-fb.")
@@ -139,7 +141,7 @@ def _world_label(world) -> str:
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, fall_penalty,
-           early_fall_penalty, seed_baseline, seed_gait, workers, scheduler, dask_local, run_dir, resume, quiet):
+           early_fall_penalty, aggregate, seed_baseline, seed_gait, workers, scheduler, dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
@@ -161,7 +163,7 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
             given = {"--population": population, "--generations": generations, "--slope": slope,
                      "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
-                     "--seed-gait": seed_gait}
+                     "--seed-gait": seed_gait, "--aggregate": aggregate}
             clash = [k for k, v in given.items() if v is not None]
             if clash:
                 raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
@@ -172,7 +174,7 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,
                                             duration=duration, seed_with_baseline=seed_baseline,
                                             fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
-                                            seed_gait=seed_gait)
+                                            seed_gait=seed_gait, aggregate=aggregate)
             if run_dir is None:
                 import datetime as dt
 

@@ -53,6 +53,7 @@ class Variant:
     fall_penalty: float | None = None         # None: the preset's (see symgait.walking)
     early_fall_penalty: float | None = None
     seed_gait: str = "baseline"               # the hand-tuned gait seeded (symgait.cpg.HAND_TUNED)
+    aggregate: str | None = None              # None: the mean over the slopes (see symgait.walking)
 
     def budget(self, config: "StudyConfig") -> tuple[int, int, float]:
         return (self.population or config.population, self.generations or config.generations,
@@ -67,8 +68,9 @@ class Variant:
                    "the episode lost" if self.fall_penalty is not None else "")
         slopes = ", ".join(f"{x:g}" for x in self.slopes or ())
         seeded = f", seeded with {self.seed_gait}" if self.seed_gait != "baseline" else ""
+        worst = ", scored by the worst slope" if self.aggregate == "min" else ""
         return (f"{kind}: its own budget, population {population}, {generations} generations, "
-                f"{episode:g} s episodes on {slopes} degrees{penalty}{seeded}.")
+                f"{episode:g} s episodes on {slopes} degrees{penalty}{seeded}{worst}.")
 
 
 # The range pair is trained on both ends of the sweep, with episodes as long as the comparison's (10 s and
@@ -91,8 +93,12 @@ KINDS: dict[str, Variant] = {
     # just beyond its downhill end, where hand-tuned pitch feedback walks (cpg-short-fb, -16..+10) and
     # the open-loop gait falls: can the search find feedback that widens the range, and the open-loop
     # control an open-loop way to the same?
-    "shortopen": Variant("slope", False, _SHORT_SLOPES, **{**_RANGE, "seeds": 2}, seed_gait="cpg-short"),
-    "shortfb": Variant("slope", True, _SHORT_SLOPES, **{**_RANGE, "seeds": 2}, seed_gait="cpg-short"),
+    "shortopen": Variant("slope", False, _SHORT_SLOPES, **_RANGE, seed_gait="cpg-short"),
+    "shortfb": Variant("slope", True, _SHORT_SLOPES, **_RANGE, seed_gait="cpg-short"),
+    # The same scored by the worst of the three slopes: sliding fast down -16 degrees no longer pays for
+    # falling on +10 (shortfb-s0's best does just that).
+    "robustopen": Variant("slope", False, _SHORT_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
+    "robustfb": Variant("slope", True, _SHORT_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
 }
 ALL_KINDS = tuple(KINDS)
 SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)
@@ -143,7 +149,8 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
                                         seed_with_baseline=config.seed_baseline, slopes=variant.slopes,
                                         fall_penalty=variant.fall_penalty,
                                         early_fall_penalty=variant.early_fall_penalty,
-                                        seed_gait=variant.seed_gait if config.seed_baseline else None)
+                                        seed_gait=variant.seed_gait if config.seed_baseline else None,
+                                        aggregate=variant.aggregate)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)

@@ -1,7 +1,8 @@
 """Walking tasks: where a gait is scored and how its episodes become one fitness.
 
 A task is plain data (``WalkTask``) plus plain functions of episodes. The fitness of a gait is the mean
-over the task's conditions (flat ground, slopes, the course) of the episode score
+(``aggregate="mean"``) or the worst (``aggregate="min"``) over the task's conditions (flat ground, slopes,
+the course) of the episode score
 
     score = distance - drift_weight * |lateral_drift| - fall_cost - energy_weight * energy_term
 
@@ -31,7 +32,7 @@ import sympy
 from symgait.gait import GaitSpec
 from symgait.robot import LEG_DOFS
 
-__all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "FITNESS_FORMULA", "INVALID_SCORE",
+__all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA", "INVALID_SCORE",
            "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas"]
 
 INVALID_SCORE = -5.0
@@ -39,10 +40,14 @@ INVALID_SCORE = -5.0
 # a gait that lunges forward and falls never beats one that stays up. Longer episodes need more.
 FALL_PENALTY = 1.0
 FITNESS_FORMULA = (
-    "fitness = mean over conditions of [distance - drift_weight*|lateral_drift| "
+    "fitness = mean (aggregate 'mean') or minimum (aggregate 'min') over conditions of [distance - drift_weight*|lateral_drift| "
     "- (fell ? fall_penalty + early_fall_penalty*(1 - fall_time/episode_duration) : 0) "
     f"- energy_weight*cost_of_transport]; invalid episode = {INVALID_SCORE}"
 )
+
+# How the conditions' scores become one fitness. The worst condition suits a range of slopes: with the mean,
+# a gait that slides far down the steepest slope outscores one that walks every slope slowly.
+AGGREGATES = ("mean", "min")
 
 DEFAULT_EVOLVED_DOFS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 # Minimal prior knowledge: a crouch of 0.4 rad that keeps the soles flat, nothing about stepping.
@@ -65,6 +70,7 @@ class WalkTask:
     amplitude: float = 0.15
     fall_penalty: float = FALL_PENALTY
     early_fall_penalty: float = 0.0
+    aggregate: str = "mean"
 
     def __post_init__(self):
         if not (self.duration > 0 and math.isfinite(self.duration)):
@@ -85,6 +91,8 @@ class WalkTask:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number of metres >= 0, got {value}")
+        if self.aggregate not in AGGREGATES:
+            raise ValueError(f"aggregate must be one of {', '.join(AGGREGATES)}, got {self.aggregate!r}")
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
 
@@ -129,6 +137,11 @@ def episode_score(result, task: WalkTask) -> float:
         cot = result.cost_of_transport
         score -= task.energy_weight * (cot if cot is not None and math.isfinite(cot) else 10.0)
     return score if math.isfinite(score) else INVALID_SCORE
+
+
+def task_fitness(scores: Sequence[float], task: WalkTask) -> float:
+    """The fitness of a gait from its episode scores, one per condition of the task."""
+    return min(scores) if task.aggregate == "min" else sum(scores) / len(scores)
 
 
 def gait_from_formulas(task: WalkTask, exprs: Sequence, *, name: str = "evolved") -> GaitSpec:

@@ -111,6 +111,7 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tiny_run, tmp_path, runs
     (["--early-fall-penalty", "nan"], "--early-fall-penalty"),
     (["--seed-gait", "nope"], "--seed-gait must be one of baseline, cpg-short"),
     (["--seed-gait", "cpg-short-fb", "--no-feedback"], "uses sensory feedback"),
+    (["--aggregate", "max"], "--aggregate must be one of mean, min"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message, runs_env):
     proc = symgait("evolve", *args, env=runs_env, check=False)

@@ -86,6 +86,7 @@ def test_the_fall_time_of_a_real_episode_counts_against_the_task_duration():
     ({"slopes": (45.0,)}, "slopes"), ({"evolved_dofs": ("elbow",)}, "unknown leg DOF"),
     ({"amplitude": 0.0}, "amplitude"), ({"fall_penalty": -1.0}, "fall_penalty"),
     ({"early_fall_penalty": float("nan")}, "early_fall_penalty"),
+    ({"aggregate": "median"}, "aggregate must be one of mean, min"),
 ])
 def test_bad_task_settings_say_what_to_fix(overrides, message):
     with pytest.raises(ValueError, match=message):
@@ -97,3 +98,19 @@ def test_a_slope_replaces_the_course_of_the_course_preset():
 
     task = settings_from_preset("course", slope=5.0).task
     assert task.course is None and task.slopes == (5.0,) and task.n_conditions == 1
+
+
+def test_the_fitness_is_the_mean_or_the_worst_condition():
+    from symgait.walking import task_fitness
+
+    slide_and_fall = [3.2, -0.1, -4.1]   # far down the steep slope, backwards on the flat, a fall uphill
+    walk_everywhere = [0.38, 0.36, 0.33]
+    mean, worst = WalkTask(name="t"), WalkTask(name="t", aggregate="min")
+    assert task_fitness(slide_and_fall, mean) == pytest.approx(-1.0 / 3)
+    assert task_fitness(slide_and_fall, worst) == -4.1
+    assert task_fitness(walk_everywhere, worst) == 0.33
+    # the mean prefers a gait that gains on two slopes and falls on one; the worst slope does not
+    assert task_fitness([5.2, 0.4, -4.1], mean) > task_fitness(walk_everywhere, mean)
+    assert task_fitness([5.2, 0.4, -4.1], worst) < task_fitness(walk_everywhere, worst)
+    assert WalkTask.from_dict({k: v for k, v in worst.to_dict().items() if k != "aggregate"}).aggregate == "mean"
+    assert WalkTask.from_dict(worst.to_dict()) == worst

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from symgait.gait import FormulaController
 from symgait.report import plain
-from symgait.walking import WalkTask, episode_score, gait_from_formulas
+from symgait.walking import WalkTask, episode_score, gait_from_formulas, task_fitness
 
 __all__ = ["GaitFitness", "evaluate_gait", "EPISODE_METRICS"]
 
@@ -35,7 +35,7 @@ def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
     controller = FormulaController(spec)  # stateless: one lambdified controller serves every condition
     results = [_simulation(config).run(controller, task.duration, record=False) for config in task.world_configs()]
     scores = [episode_score(r, task) for r in results]
-    fitness = sum(scores) / len(scores)
+    fitness = task_fitness(scores, task)
     metrics = {key: plain(getattr(results[0], key)) for key in EPISODE_METRICS}
     if len(results) > 1:
         metrics["distances"] = [plain(r.distance) for r in results]

@@ -94,7 +94,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          duration: float | None = None, seed_with_baseline: bool = False,
                          timeout: float | None = None, slopes: tuple[float, ...] | None = None,
                          fall_penalty: float | None = None, early_fall_penalty: float | None = None,
-                         seed_gait: str | None = None) -> EvolveSettings:
+                         seed_gait: str | None = None, aggregate: str | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix."""
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -111,6 +111,12 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
             if not (math.isfinite(value) and value >= 0):
                 raise SettingsError(f"--{name.replace('_', '-')} must be a number of metres >= 0, got {value}")
             overrides[name] = float(value)
+    if aggregate is not None:
+        from symgait.walking import AGGREGATES
+
+        if aggregate not in AGGREGATES:
+            raise SettingsError(f"--aggregate must be one of {', '.join(AGGREGATES)}, got {aggregate!r}")
+        overrides["aggregate"] = aggregate
     if slopes is not None:
         overrides["slopes"] = tuple(float(x) for x in slopes)
         overrides["course"] = None
