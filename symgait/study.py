@@ -419,7 +419,37 @@ def run_functional(config: StudyConfig, progress=None) -> list[Path]:
                            "pitch_amplitude": float(r.timeseries["pitch"].std()),
                            "max_clearance": float(r.timeseries[["clear_l", "clear_r"]].max().max())}
                           for n, r in results.items()])
-    return [path, *_write(directory, "functional", table, _command("functional", config), config)]
+    paths = [path, *_write(directory, "functional", table, _command("functional", config), config)]
+    return paths + _functional_on_a_slope(config, directory)
+
+
+FEEDBACK_SLOPE = -16.0  # degrees: where hand-tuned pitch feedback walks and the short-step CPG falls
+
+
+def _functional_on_a_slope(config: StudyConfig, directory: Path) -> list[Path]:
+    """What the feedback does where it matters: the short-step CPG without and with pitch feedback (and the
+    evolved feedback gait with the widest walkable range, once the sweep has run) on FEEDBACK_SLOPE."""
+    from symgait.cpg import hand_tuned_spec
+    from symgait.plots import plot_functional
+    from symgait.sim import WorldConfig, run_episode
+
+    specs = {name: hand_tuned_spec(name) for name in ("cpg-short", "cpg-short-fb")}
+    widest = _widest_feedback_range(config)
+    if widest:
+        specs[widest] = study_controllers(config, kinds=(_kind_of(widest),))[widest]
+    world = WorldConfig(slope_deg=FEEDBACK_SLOPE)
+    results = {name: run_episode(FormulaController(spec), world, config.evaluation) for name, spec in specs.items()}
+    path = plot_functional(results, directory / "functional_slope.png", t_range=(0.0, 12.0))
+    rows = []
+    for name, r in results.items():
+        ts = r.timeseries[r.timeseries["t"] >= 3.0]  # after the ramp: the gait at full amplitude
+        ts = ts if len(ts) > 1 else r.timeseries     # (a short or early-ending episode: all of it)
+        rows.append({**episode_row(name, r), "slope": FEEDBACK_SLOPE,
+                     "mean_pitch": float(ts["pitch"].mean()) if len(ts) else None,
+                     "pitch_amplitude": float(ts["pitch"].std()) if len(ts) > 1 else None})
+    table = pd.DataFrame(rows)[["controller", "slope", "distance", "velocity", "fell", "fall_time", "mean_pitch",
+                                "pitch_amplitude"]]
+    return [path, *_write(directory, "functional_slope", table, _command("functional", config), config)]
 
 
 def _best_of_flat(config: StudyConfig, kind: str, *, include_falls: bool = False) -> str | None:

@@ -108,3 +108,13 @@ def test_every_variant_makes_valid_settings_and_open_loop_ones_seed_open_loop_ga
                                         early_fall_penalty=v.early_fall_penalty)
         assert settings.feedback == v.feedback, kind
         assert v.feedback or not hand_tuned_spec(v.seed_gait).uses_feedback, kind
+
+
+def test_the_functional_analysis_compares_feedback_on_a_slope(config):
+    from symgait.study import run_functional
+
+    paths = run_functional(config)
+    assert (config.results_dir / "functional" / "functional_slope.png") in paths
+    table = pd.read_csv(config.results_dir / "functional" / "functional_slope.csv")
+    assert list(table["controller"][:2]) == ["cpg-short", "cpg-short-fb"]
+    assert (table["slope"] == -16.0).all() and table["mean_pitch"].notna().all()
