@@ -114,3 +114,12 @@ def test_the_fitness_is_the_mean_or_the_worst_condition():
     assert task_fitness([5.2, 0.4, -4.1], worst) < task_fitness(walk_everywhere, worst)
     assert WalkTask.from_dict({k: v for k, v in worst.to_dict().items() if k != "aggregate"}).aggregate == "mean"
     assert WalkTask.from_dict(worst.to_dict()) == worst
+
+
+def test_a_run_table_says_how_its_conditions_make_the_fitness():
+    from symgait.evolution._results import _conditions_text
+
+    task = WalkTask(name="t", slopes=(-16.0, 0.0, 10.0))
+    assert _conditions_text(task).startswith("Fitness is the mean over slope -16 deg, slope +0 deg")
+    assert _conditions_text(replace(task, aggregate="min")).startswith("Fitness is the worst score of slope -16 deg")
+    assert _conditions_text(WalkTask(name="t")) == ""
