@@ -67,7 +67,7 @@ class Variant:
         penalty = (f", fall penalty {self.fall_penalty:g} m + {self.early_fall_penalty or 0:g} m x fraction of "
                    "the episode lost" if self.fall_penalty is not None else "")
         slopes = ", ".join(f"{x:g}" for x in self.slopes or ())
-        seeded = f", seeded with {self.seed_gait}" if self.seed_gait != "baseline" else ""
+        seeded = f", seeded with {self.seed_gait}" if self.seed_gait != "baseline" and config.seed_baseline else ""
         worst = ", scored by the worst slope" if self.aggregate == "min" else ""
         return (f"{kind}: its own budget, population {population}, {generations} generations, "
                 f"{episode:g} s episodes on {slopes} degrees{penalty}{seeded}{worst}.")
@@ -442,13 +442,16 @@ def _functional_on_a_slope(config: StudyConfig, directory: Path) -> list[Path]:
     path = plot_functional(results, directory / "functional_slope.png", t_range=(0.0, 12.0))
     rows = []
     for name, r in results.items():
-        ts = r.timeseries[r.timeseries["t"] >= 3.0]  # after the ramp: the gait at full amplitude
-        ts = ts if len(ts) > 1 else r.timeseries     # (a short or early-ending episode: all of it)
+        ts = r.timeseries
+        stand = ts[ts["t"] < 0.5]                    # before the gait starts: the sensor reads the slope
+        walk = ts[ts["t"] >= 3.0]                    # after the ramp: the gait at full amplitude
+        steady = not r.fell and len(walk) > 1        # a falling torso's pitch says nothing of the gait
         rows.append({**episode_row(name, r), "slope": FEEDBACK_SLOPE,
-                     "mean_pitch": float(ts["pitch"].mean()) if len(ts) else None,
-                     "pitch_amplitude": float(ts["pitch"].std()) if len(ts) > 1 else None})
-    table = pd.DataFrame(rows)[["controller", "slope", "distance", "velocity", "fell", "fall_time", "mean_pitch",
-                                "pitch_amplitude"]]
+                     "standing_pitch": float(stand["pitch"].mean()) if len(stand) else None,
+                     "walking_pitch": float(walk["pitch"].mean()) if steady else None,
+                     "walking_pitch_std": float(walk["pitch"].std()) if steady else None})
+    table = pd.DataFrame(rows)[["controller", "slope", "distance", "velocity", "fell", "fall_time", "standing_pitch",
+                                "walking_pitch", "walking_pitch_std"]]
     return [path, *_write(directory, "functional_slope", table, _command("functional", config), config)]
 
 
@@ -459,20 +462,29 @@ def _best_of_flat(config: StudyConfig, kind: str, *, include_falls: bool = False
     return None if rows.empty else str(rows.sort_values("distance", ascending=False).iloc[0]["controller"])
 
 
-def _widest_feedback_range(config: StudyConfig) -> str | None:
-    """The feedback gait with the widest walkable range of slopes, if the slope sweep has been run."""
+def _uses_feedback(controller: str, *, references: bool) -> bool:
+    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+
+    if references and controller in HAND_TUNED:
+        return hand_tuned_spec(controller).uses_feedback
+    return _kind_of(controller) is not None and KINDS[_kind_of(controller)].feedback
+
+
+def _widest_feedback_range(config: StudyConfig, *, references: bool = False) -> str | None:
+    """The evolved (with references, also hand-tuned) feedback gait with the widest walkable range of
+    slopes, if the slope sweep has been run."""
     path = Path(config.results_dir) / "slopes" / "walkable_range.csv"
     if not path.is_file():
         return None
     ranges = pd.read_csv(path).dropna(subset=["width_deg"])
-    feedback = ranges[ranges["controller"].map(lambda n: _kind_of(n) is not None and KINDS[_kind_of(n)].feedback)]
+    feedback = ranges[ranges["controller"].map(lambda n: _uses_feedback(n, references=references))]
     return None if feedback.empty else str(feedback.sort_values("width_deg", ascending=False,
                                                                 kind="stable").iloc[0]["controller"])
 
 
 def run_export(config: StudyConfig, progress=None, *, generated: Path | None = None) -> list[Path]:
-    """Deliverable: the best open-loop and feedback gaits on flat ground, the feedback gait with the widest
-    walkable range of slopes (once the sweep has run) and the CPG, exported as Python and C into
+    """Deliverable: the best open-loop and feedback gaits on flat ground, the evolved and the overall feedback
+    gait with the widest walkable range of slopes (once the sweep has run) and the CPG, exported as Python and C into
     ``generated/``, each module loaded back and simulated again: its figures must equal the formula's."""
     from symgait.export import export_gait, load_controller
     from symgait.paths import project_root
@@ -482,9 +494,11 @@ def run_export(config: StudyConfig, progress=None, *, generated: Path | None = N
         run_flat(config, progress)
     chosen = ["baseline"] + [n for n in (_best_of_flat(config, k) for k in ("open", "feedback")) if n]
     widest = _widest_feedback_range(config)
-    if widest and widest not in chosen:
-        chosen.append(widest)
-    specs = study_controllers(config, kinds=ALL_KINDS if widest else ("open", "feedback"), progress=progress)
+    for name in (widest, _widest_feedback_range(config, references=True)):
+        if name and name not in chosen:
+            chosen.append(name)
+    specs = study_controllers(config, kinds=ALL_KINDS if widest else ("open", "feedback"), progress=progress,
+                              references=True)
     generated = Path(generated) if generated is not None else project_root() / "generated"
     rows, paths = [], []
     for name in chosen:

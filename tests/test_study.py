@@ -82,8 +82,11 @@ def test_the_widest_feedback_range_is_chosen_for_export(tmp_path):
     (tmp_path / "slopes").mkdir()
     pd.DataFrame([{"controller": "baseline", "width_deg": 30.0}, {"controller": "rangeopen-s0", "width_deg": 25.0},
                   {"controller": "slopefb-s0", "width_deg": 15.0}, {"controller": "rangefb-s0", "width_deg": 18.0},
-                  {"controller": "feedback-s1", "width_deg": None}]).to_csv(tmp_path / "slopes" / "walkable_range.csv")
+                  {"controller": "feedback-s1", "width_deg": None}, {"controller": "cpg-short", "width_deg": 27.0},
+                  {"controller": "cpg-short-fb", "width_deg": 26.0}]).to_csv(tmp_path / "slopes" / "walkable_range.csv")
     assert _widest_feedback_range(config) == "rangefb-s0"
+    # with the references, the hand-tuned feedback gait competes too (never an open-loop one)
+    assert _widest_feedback_range(config, references=True) == "cpg-short-fb"
 
 
 def test_a_variant_with_its_own_budget_says_so_and_names_its_seed_gait():
@@ -117,4 +120,6 @@ def test_the_functional_analysis_compares_feedback_on_a_slope(config):
     assert (config.results_dir / "functional" / "functional_slope.png") in paths
     table = pd.read_csv(config.results_dir / "functional" / "functional_slope.csv")
     assert list(table["controller"][:2]) == ["cpg-short", "cpg-short-fb"]
-    assert (table["slope"] == -16.0).all() and table["mean_pitch"].notna().all()
+    assert (table["slope"] == -16.0).all() and table["standing_pitch"].notna().all()
+    # the robot stands pitched forward on a downhill slope: the pitch sensor reads the slope
+    assert (table["standing_pitch"] > 0.2).all()
