@@ -90,3 +90,13 @@ def test_simulate_runs_an_exported_controller_like_the_formula(lang, suffix, tmp
     formula = symgait("simulate", "--controller", "baseline", "--duration", "2", "--json", "--out", tmp_path / "b")
     assert exported.returncode == 0, exported.stderr
     assert json.loads(exported.stdout) == json.loads(formula.stdout)
+
+
+def test_hand_tuned_gaits_resolve_by_name():
+    from symgait.resolve import ResolveError, resolve_gait
+
+    spec, label = resolve_gait("cpg-short-fb")
+    assert label == "cpg-short-fb" and spec.uses_feedback
+    assert not resolve_gait("cpg-short")[0].uses_feedback
+    with pytest.raises(ResolveError, match="baseline, cpg-short, cpg-short-fb"):
+        resolve_gait("cpg-long")
