@@ -80,6 +80,7 @@ class Variant:
 # than falling late, or the search trades the +10 degree slope for speed on the other two.
 _RANGE_SLOPES = (-10.0, 0.0, 10.0)
 _SHORT_SLOPES = (-16.0, 0.0, 10.0)
+_EDGE_SLOPES = (-15.0, 0.0, 10.0)
 _RANGE = dict(population=32, generations=16, episode=30.0, slope_task=True, seeds=1, fall_penalty=3.0,
               early_fall_penalty=1.5)
 KINDS: dict[str, Variant] = {
@@ -99,6 +100,10 @@ KINDS: dict[str, Variant] = {
     # falling on +10 (shortfb-s0's best does just that).
     "robustopen": Variant("slope", False, _SHORT_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
     "robustfb": Variant("slope", True, _SHORT_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
+    # And at -15 degrees, where the short-step CPG falls late (17 s) and a pitch term of one genome leaf
+    # (0.15*pitch on the hip) already walks: within the search's easy reach.
+    "edgeopen": Variant("slope", False, _EDGE_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
+    "edgefb": Variant("slope", True, _EDGE_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
 }
 ALL_KINDS = tuple(KINDS)
 SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)
