@@ -43,8 +43,8 @@ def cli():
 # ----------------------------------------------------------------------------- simulate
 @cli.command()
 @click.option("--controller", "controller_name", default="baseline", show_default=True,
-              help="'baseline' (the hand-tuned CPG), cpg-short, cpg-short-fb, an exported controller (.py or .c), a gait.json, "
-                   "'best' or a run directory.")
+              help="'baseline' (the hand-tuned CPG), cpg-short, cpg-short-fb, an exported controller (.py or .c), "
+                   "a gait.json, 'best' or a run directory.")
 @click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
 @click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
 @click.option("--course", default=None, help="A named course instead of a slope.")
@@ -141,7 +141,8 @@ def _world_label(world) -> str:
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, fall_penalty,
-           early_fall_penalty, aggregate, seed_baseline, seed_gait, workers, scheduler, dask_local, run_dir, resume, quiet):
+           early_fall_penalty, aggregate, seed_baseline, seed_gait, workers, scheduler, dask_local, run_dir, resume,
+           quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,

@@ -32,15 +32,16 @@ import sympy
 from symgait.gait import GaitSpec
 from symgait.robot import LEG_DOFS
 
-__all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA", "INVALID_SCORE",
-           "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas"]
+__all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA",
+           "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas"]
 
 INVALID_SCORE = -5.0
 # A fall costs more than any gait gains in an episode (1 m; 0.05 m/s walks 0.5 m in 10 s), so
 # a gait that lunges forward and falls never beats one that stays up. Longer episodes need more.
 FALL_PENALTY = 1.0
 FITNESS_FORMULA = (
-    "fitness = mean (aggregate 'mean') or minimum (aggregate 'min') over conditions of [distance - drift_weight*|lateral_drift| "
+    "fitness = mean (aggregate 'mean') or minimum (aggregate 'min') over conditions of "
+    "[distance - drift_weight*|lateral_drift| "
     "- (fell ? fall_penalty + early_fall_penalty*(1 - fall_time/episode_duration) : 0) "
     f"- energy_weight*cost_of_transport]; invalid episode = {INVALID_SCORE}"
 )

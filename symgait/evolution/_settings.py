@@ -130,9 +130,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     seed_gait = seed_gait or "baseline"
     from symgait.cpg import HAND_TUNED, hand_tuned_spec
 
-    if seed_gait not in HAND_TUNED:
-        raise SettingsError(f"--seed-gait must be one of {', '.join(HAND_TUNED)}, got {seed_gait!r}")
-    if seed_with_baseline:
+    if seed_with_baseline and seed_gait in HAND_TUNED:  # an unknown name is EvolveSettings' error
         # The seeded CPG must run as hand-tuned: its crouch and lean become the task's posture.
         seed_spec = hand_tuned_spec(seed_gait)
         overrides["posture"] = dict(seed_spec.posture)
