@@ -116,6 +116,21 @@ def _world_label(world) -> str:
 
 
 # ----------------------------------------------------------------------------- evolve
+def _variation_weights(pairs) -> dict | None:
+    """--variation NAME=WEIGHT options as a dict; the operator names are checked by the settings."""
+    weights = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        try:
+            weight = float(value)
+        except ValueError:
+            weight = None
+        if not sep or not name or weight is None:
+            raise CLIError(f"--variation takes NAME=WEIGHT, e.g. insertion=0.1, got {pair!r}")
+        weights[name.strip()] = weight
+    return weights or None
+
+
 @cli.command()
 @click.option("--preset", default="quick", show_default=True, help="quick, flat, slope or course.")
 @click.option("--population", type=int, default=None, help="Individuals per generation (>= 2).")
@@ -133,6 +148,10 @@ def _world_label(world) -> str:
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
 @click.option("--seed-gait", default=None,
               help="Put this hand-tuned gait into the initial population: baseline, cpg-short or cpg-short-fb.")
+@click.option("--scaled-inputs", is_flag=True,
+              help="Sensory leaves read each input divided by its typical magnitude, not in physical units.")
+@click.option("--variation", multiple=True, metavar="NAME=WEIGHT",
+              help="Weight of a variation operator, e.g. insertion=0.1 (repeatable).")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core; 0: in-process).")
 @click.option("--scheduler", default=None, help="Evaluate on an existing Dask cluster at tcp://HOST:PORT.")
 @click.option("--dask-local", type=int, default=None, help="Start a local Dask cluster of N workers.")
@@ -141,8 +160,8 @@ def _world_label(world) -> str:
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, seed, feedback, slope, stride_duration, duration, fall_penalty,
-           early_fall_penalty, aggregate, seed_baseline, seed_gait, workers, scheduler, dask_local, run_dir, resume,
-           quiet):
+           early_fall_penalty, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
+           dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
@@ -164,7 +183,8 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
             given = {"--population": population, "--generations": generations, "--slope": slope,
                      "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
-                     "--seed-gait": seed_gait, "--aggregate": aggregate}
+                     "--seed-gait": seed_gait, "--aggregate": aggregate,
+                     "--scaled-inputs": scaled_inputs or None, "--variation": variation or None}
             clash = [k for k, v in given.items() if v is not None]
             if clash:
                 raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
@@ -175,7 +195,8 @@ def evolve(preset, population, generations, seed, feedback, slope, stride_durati
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,
                                             duration=duration, seed_with_baseline=seed_baseline,
                                             fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
-                                            seed_gait=seed_gait, aggregate=aggregate)
+                                            seed_gait=seed_gait, aggregate=aggregate,
+                                            scaled_inputs=scaled_inputs, variation=_variation_weights(variation))
             if run_dir is None:
                 import datetime as dt
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 from symgait.robot import JOINT_NAMES
 
 __all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index", "FEEDBACK_INPUTS", "FEEDBACK_SOURCES",
-           "PHASE"]
+           "FEEDBACK_SCALES", "PHASE"]
 
 _CORNERS = ("fl", "fr", "rl", "rr")
 
@@ -69,3 +69,13 @@ FEEDBACK_SOURCES: dict[str, tuple[str, str, float]] = {
     "cop_y": ("cop_y", "cop_y", -1.0),
 }
 FEEDBACK_INPUTS: tuple[str, ...] = tuple(FEEDBACK_SOURCES)
+
+# A typical magnitude of each feedback input while walking: the 99th percentile of |input| over 30 s
+# episodes of the short-step CPG (symgait.cpg.short_step_spec) on -14, 0 and +10 degrees, the largest of
+# the three, to one significant digit. A task with scaled inputs (WalkTask.input_scales) lets a genome
+# read input / scale, so that the GP's constants in [-1, 1] span useful gains for every input alike
+# (torso pitch reaches 0.29 rad on -14 degrees, the centre of pressure 0.1 m, the foot load twice the weight).
+FEEDBACK_SCALES: dict[str, float] = {
+    "roll": 0.06, "pitch": 0.3, "droll": 0.3, "dpitch": 0.1,
+    "load": 2.0, "load_other": 2.0, "cop_x": 0.1, "cop_y": 0.09,
+}

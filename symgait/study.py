@@ -54,6 +54,8 @@ class Variant:
     early_fall_penalty: float | None = None
     seed_gait: str = "baseline"               # the hand-tuned gait seeded (symgait.cpg.HAND_TUNED)
     aggregate: str | None = None              # None: the mean over the slopes (see symgait.walking)
+    scaled_inputs: bool = False               # sensory leaves read input / typical magnitude
+    variation: tuple[tuple[str, float], ...] = ()  # operator weights replacing the preset's
 
     def budget(self, config: "StudyConfig") -> tuple[int, int, float]:
         return (self.population or config.population, self.generations or config.generations,
@@ -69,8 +71,11 @@ class Variant:
         slopes = ", ".join(f"{x:g}" for x in self.slopes or ())
         seeded = f", seeded with {self.seed_gait}" if self.seed_gait != "baseline" and config.seed_baseline else ""
         worst = ", scored by the worst slope" if self.aggregate == "min" else ""
+        extra = "".join(f", {name} mutation weight {w:g}" for name, w in self.variation)
+        if self.scaled_inputs:
+            extra += ", sensory inputs scaled to their typical magnitude"
         return (f"{kind}: its own budget, population {population}, {generations} generations, "
-                f"{episode:g} s episodes on {slopes} degrees{penalty}{seeded}{worst}.")
+                f"{episode:g} s episodes on {slopes} degrees{penalty}{seeded}{worst}{extra}.")
 
 
 # The range pair is trained on both ends of the sweep, with episodes as long as the comparison's (10 s and
@@ -83,6 +88,7 @@ _SHORT_SLOPES = (-16.0, 0.0, 10.0)
 _EDGE_SLOPES = (-15.0, 0.0, 10.0)
 _RANGE = dict(population=32, generations=16, episode=30.0, slope_task=True, seeds=1, fall_penalty=3.0,
               early_fall_penalty=1.5)
+_GROW = dict(_RANGE, seeds=2, seed_gait="cpg-short", aggregate="min", variation=(("insertion", 0.15),))
 KINDS: dict[str, Variant] = {
     "open": Variant("flat", False),
     "feedback": Variant("flat", True),
@@ -104,6 +110,14 @@ KINDS: dict[str, Variant] = {
     # (0.15*pitch on the hip) already walks: within the search's easy reach.
     "edgeopen": Variant("slope", False, _EDGE_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
     "edgefb": Variant("slope", True, _EDGE_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
+    # The robust pair again with a search that can reach a feedback term in one step. Insertion mutation
+    # adds a term to a formula and keeps the rest (the other operators replace what they touch, so a seed
+    # gait cannot gain a term without losing one), and the feedback run's sensory leaves read each input
+    # in units of its typical magnitude (symgait.sensors.FEEDBACK_SCALES), so that constants in [-1, 1]
+    # are useful gains for every input: pitch in rad alone is 0.29 on -14 degrees, cop_x in m 0.1.
+    # Insertion also serves the open-loop control, so the pair stays matched. Two seeds each.
+    "growopen": Variant("slope", False, _SHORT_SLOPES, **_GROW),
+    "growfb": Variant("slope", True, _SHORT_SLOPES, **_GROW, scaled_inputs=True),
 }
 ALL_KINDS = tuple(KINDS)
 SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)
@@ -137,10 +151,21 @@ class StudyConfig:
         return EvaluatorOptions(workers=self.workers)
 
 
-def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
-    """The run directory of one study evolution, evolving or resuming it as needed."""
+def variant_settings(config: StudyConfig, kind: str, seed: int):
+    """The settings of a new study evolution of this kind and seed."""
     variant = KINDS[kind]
     population, generations, episode = variant.budget(config)
+    return settings_from_preset(variant.preset, population=population, generations=generations,
+                                seed=seed, feedback=variant.feedback, duration=episode,
+                                seed_with_baseline=config.seed_baseline, slopes=variant.slopes,
+                                fall_penalty=variant.fall_penalty, early_fall_penalty=variant.early_fall_penalty,
+                                seed_gait=variant.seed_gait if config.seed_baseline else None,
+                                aggregate=variant.aggregate, scaled_inputs=variant.scaled_inputs,
+                                variation=dict(variant.variation) or None)
+
+
+def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
+    """The run directory of one study evolution, evolving or resuming it as needed."""
     run_dir = config.runs_dir / f"{kind}-s{seed}"
     evolved = True
     if is_run_dir(run_dir) and (run_dir / CHECKPOINT_FILE).is_file():
@@ -149,13 +174,7 @@ def _evolved(config: StudyConfig, kind: str, seed: int, progress=None) -> Path:
         if evolved:
             resume_run(run_dir, options=config.options(), progress=progress)
     else:
-        settings = settings_from_preset(variant.preset, population=population, generations=generations,
-                                        seed=seed, feedback=variant.feedback, duration=episode,
-                                        seed_with_baseline=config.seed_baseline, slopes=variant.slopes,
-                                        fall_penalty=variant.fall_penalty,
-                                        early_fall_penalty=variant.early_fall_penalty,
-                                        seed_gait=variant.seed_gait if config.seed_baseline else None,
-                                        aggregate=variant.aggregate)
+        settings = variant_settings(config, kind, seed)
         if run_dir.exists() and not any(run_dir.iterdir()):
             run_dir.rmdir()
         start_run(settings, run_dir, options=config.options(), progress=progress)

@@ -29,11 +29,12 @@ from typing import Mapping, Sequence
 
 import sympy
 
-from symgait.gait import GaitSpec
+from symgait.gait import INPUT_SYMBOLS, GaitSpec
 from symgait.robot import LEG_DOFS
+from symgait.sensors import FEEDBACK_INPUTS
 
 __all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA",
-           "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas"]
+           "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas", "genome_from_gait"]
 
 INVALID_SCORE = -5.0
 # A fall costs more than any gait gains in an episode (1 m; 0.05 m/s walks 0.5 m in 10 s), so
@@ -72,6 +73,9 @@ class WalkTask:
     fall_penalty: float = FALL_PENALTY
     early_fall_penalty: float = 0.0
     aggregate: str = "mean"
+    # Feedback input -> the scale a genome reads it in (input / scale); absent inputs read in their
+    # physical units. Empty for every run made before December 2026; see symgait.sensors.FEEDBACK_SCALES.
+    input_scales: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
         if not (self.duration > 0 and math.isfinite(self.duration)):
@@ -94,6 +98,13 @@ class WalkTask:
                 raise ValueError(f"{name} must be a finite number of metres >= 0, got {value}")
         if self.aggregate not in AGGREGATES:
             raise ValueError(f"aggregate must be one of {', '.join(AGGREGATES)}, got {self.aggregate!r}")
+        for name, scale in dict(self.input_scales).items():
+            if name not in FEEDBACK_INPUTS:
+                raise ValueError(f"input_scales: unknown feedback input {name!r}; inputs are {', '.join(FEEDBACK_INPUTS)}")
+            if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (
+                    math.isfinite(scale) and scale > 0):
+                raise ValueError(f"input_scales: the scale of {name} must be a positive number, got {scale!r}")
+        object.__setattr__(self, "input_scales", {n: float(v) for n, v in dict(self.input_scales).items()})
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
 
@@ -113,6 +124,7 @@ class WalkTask:
     def to_dict(self) -> dict:
         data = asdict(self)
         data["posture"] = dict(self.posture)
+        data["input_scales"] = dict(self.input_scales)
         data["fitness_formula"] = FITNESS_FORMULA
         return data
 
@@ -145,19 +157,35 @@ def task_fitness(scores: Sequence[float], task: WalkTask) -> float:
     return min(scores) if task.aggregate == "min" else sum(scores) / len(scores)
 
 
+def _input_substitution(task: WalkTask, *, inverse: bool = False) -> dict:
+    by_name = {str(sym): sym for sym in INPUT_SYMBOLS}
+    return {by_name[name]: by_name[name] * sympy.Float(scale if inverse else 1.0 / scale)
+            for name, scale in task.input_scales.items()}
+
+
 def gait_from_formulas(task: WalkTask, exprs: Sequence, *, name: str = "evolved") -> GaitSpec:
     """The GaitSpec of a genome: one expression per evolved DOF, on the task's posture and stride.
 
     A genome's expressions are in units of ``task.amplitude`` radians: the primitives (sin, cos,
     bell) have unit amplitude, so a random tree moves a joint by about that much, the range of a
-    walking gait, rather than by a radian or more. The gait's formula is ``amplitude * expression``.
+    walking gait, rather than by a radian or more. The gait's formula is ``amplitude * expression``,
+    with each feedback input of ``task.input_scales`` read as ``input / scale``: the gait's formulas
+    are in physical units whatever the genome's, so reports and exports need no scales.
     """
     if len(exprs) != len(task.evolved_dofs):
         raise ValueError(f"genome has {len(exprs)} formulas, task evolves {len(task.evolved_dofs)} DOFs")
     scale = sympy.Float(task.amplitude)
-    formulas = {dof: scale * expr for dof, expr in zip(task.evolved_dofs, exprs)}
+    inputs = _input_substitution(task)
+    formulas = {dof: scale * (sympy.sympify(expr).xreplace(inputs) if inputs else expr)
+                for dof, expr in zip(task.evolved_dofs, exprs)}
     return GaitSpec(formulas=formulas, stride_duration=task.stride_duration,
                     posture=dict(task.posture), name=name)
+
+
+def genome_from_gait(task: WalkTask, spec: GaitSpec) -> dict:
+    """The genome of a gait's formulas for the task's evolved DOFs (the inverse of gait_from_formulas)."""
+    inputs = _input_substitution(task, inverse=True)
+    return {dof: (spec.formula(dof) / task.amplitude).xreplace(inputs) for dof in task.evolved_dofs}
 
 
 TASKS: dict[str, WalkTask] = {

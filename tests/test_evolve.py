@@ -189,3 +189,39 @@ def test_old_run_files_without_a_seed_gait_read_as_the_baseline():
     data = settings.to_dict()
     del data["seed_gait"]
     assert type(settings).from_dict(data).seed_gait == "baseline"
+
+
+def test_a_feedback_seed_in_scaled_inputs_is_the_hand_tuned_gait():
+    import numpy as np
+
+    from symgait.cpg import hand_tuned_spec
+    from symgait.evolution._run import _baseline_genome
+    from symgait.gait import FormulaController
+    from symgait.sensors import N_SENSORS
+    from symgait.walking import gait_from_formulas
+
+    settings = settings_from_preset("slope", population=4, generations=1, feedback=True, seed_gait="cpg-short-fb",
+                                    scaled_inputs=True, variation={"insertion": 0.2})
+    assert settings.task.input_scales["pitch"] > 0 and dict(settings.gp.variation)["insertion"] == 0.2
+    assert type(settings).from_dict(settings.to_dict()) == settings
+    genome = _baseline_genome(settings)
+    seeded = FormulaController(gait_from_formulas(settings.task, [genome[d] for d in settings.task.evolved_dofs]))
+    hand = FormulaController(hand_tuned_spec("cpg-short-fb"))
+    rng = np.random.default_rng(3)
+    for t in np.linspace(0.6, 6.0, 25):
+        obs = rng.normal(0.0, 0.3, N_SENSORS)
+        assert np.allclose(seeded.step(t, obs), hand.step(t, obs), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--variation", "insertion"], "--variation takes NAME=WEIGHT"),
+    (["--variation", "insertion=lots"], "--variation takes NAME=WEIGHT"),
+    (["--variation", "grafting=0.1"], "--variation: unknown operator 'grafting'"),
+    (["--variation", "insertion=-1"], "weight of 'insertion' must be a finite number >= 0"),
+    (["--resume", "--scaled-inputs"], "drop --scaled-inputs"),
+])
+def test_bad_search_options_are_one_line_and_exit_2(args, message, runs_env):
+    proc = symgait("evolve", *args, env=runs_env, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr

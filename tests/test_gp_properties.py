@@ -135,3 +135,20 @@ def test_sizes_and_depths_are_measured_on_the_canonical_tree():
 def test_bad_primitive_sets_are_rejected_with_a_fix(bad):
     with pytest.raises(ValueError):
         PrimitiveSet(**bad)
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), head=st.sampled_from(["add", "mul"]))
+def test_insertion_keeps_the_formula_and_adds_a_term_or_a_factor(seed, head):
+    # constants only as new leaves and one function, so the child's form is known: sin(phi) + c or c*sin(phi)
+    phi = INPUT_SYMBOLS[0]
+    config = GPConfig(primitives=PrimitiveSet.gait(erc_probability=1.0, functions={head: 1.0}),
+                      population_size=4, mutation_depth=1, internal_node_bias=1.0)
+    prims = Primitives(config.primitives)
+    parent = Genome(config.slots, tuple(sympy.sin(phi) for _ in config.slots))
+    child = Variation(prims, config).apply("insertion", np.random.default_rng(seed), [parent])[0]
+    changed = [(old, new) for old, new in zip(parent.exprs, child.exprs) if old != new]
+    assert len(changed) <= 1
+    for old, new in changed:
+        rest = (new - old) if head == "add" else (new / old)
+        assert rest.is_Number and rest != (0 if head == "add" else 1), new

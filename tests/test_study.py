@@ -102,15 +102,36 @@ def test_a_variant_with_its_own_budget_says_so_and_names_its_seed_gait():
 
 def test_every_variant_makes_valid_settings_and_open_loop_ones_seed_open_loop_gaits():
     from symgait.cpg import hand_tuned_spec
-    from symgait.evolution import settings_from_preset
-    from symgait.study import KINDS
+    from symgait.study import KINDS, variant_settings
 
     for kind, v in KINDS.items():
-        settings = settings_from_preset(v.preset, feedback=v.feedback, slopes=v.slopes, seed_with_baseline=True,
-                                        seed_gait=v.seed_gait, fall_penalty=v.fall_penalty,
-                                        early_fall_penalty=v.early_fall_penalty)
+        settings = variant_settings(StudyConfig(), kind, 0)
         assert settings.feedback == v.feedback, kind
         assert v.feedback or not hand_tuned_spec(v.seed_gait).uses_feedback, kind
+        assert bool(settings.task.input_scales) == v.scaled_inputs, kind
+    grow = variant_settings(StudyConfig(), "growfb", 1).gp
+    assert dict(grow.variation)["insertion"] > 0 and "insertion" not in dict(variant_settings(
+        StudyConfig(), "robustfb", 1).gp.variation)
+
+
+@pytest.mark.parametrize("results, seed_baseline", [("results", True), ("results/scratch", False)])
+def test_the_committed_runs_are_what_the_study_commands_start(results, seed_baseline):
+    # results/README.md's commands (--population 24 --generations 12 --episode 10) would start each committed
+    # run with exactly its saved settings, so deleting results/runs and re-running them evolves the same runs
+    from pathlib import Path
+
+    from symgait.evolution import load_run
+    from symgait.runs import is_run_dir
+    from symgait.study import _kind_of, variant_settings
+
+    root = Path(__file__).resolve().parent.parent / results / "runs"
+    config = StudyConfig(seeds=3, slope_seeds=2, population=24, generations=12, episode=10.0,
+                         seed_baseline=seed_baseline)
+    runs = [d for d in sorted(root.iterdir()) if is_run_dir(d)]
+    assert len(runs) >= 7
+    for run in runs:
+        kind, seed = _kind_of(run.name), int(run.name.rpartition("-s")[2])
+        assert load_run(run).settings == variant_settings(config, kind, seed), run.name
 
 
 def test_the_functional_analysis_compares_feedback_on_a_slope(config):

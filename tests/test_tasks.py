@@ -123,3 +123,57 @@ def test_a_run_table_says_how_its_conditions_make_the_fitness():
     assert _conditions_text(task).startswith("Fitness is the mean over slope -16 deg, slope +0 deg")
     assert _conditions_text(replace(task, aggregate="min")).startswith("Fitness is the worst score of slope -16 deg")
     assert _conditions_text(WalkTask(name="t")) == ""
+
+
+def test_scaled_inputs_reach_the_gait_in_physical_units_and_back():
+    import sympy
+
+    from symgait.sensors import FEEDBACK_INPUTS, FEEDBACK_SCALES
+    from symgait.walking import genome_from_gait
+
+    phi, pitch, cop_x = (INPUT_SYMBOLS[0], INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("pitch")],
+                         INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("cop_x")])
+    physical = WalkTask(name="t", evolved_dofs=("hip_pitch",))
+    scaled = replace(physical, input_scales=dict(FEEDBACK_SCALES))
+    genome = [0.5 * sympy.sin(phi) + pitch + sympy.tanh(cop_x)]
+    point = {phi: 1.1, pitch: 0.21, cop_x: -0.04}
+    expected = physical.amplitude * (0.5 * math.sin(1.1) + 0.21 / FEEDBACK_SCALES["pitch"]
+                                     + math.tanh(-0.04 / FEEDBACK_SCALES["cop_x"]))
+    spec = gait_from_formulas(scaled, genome)
+    assert float(spec.formula("hip_pitch").subs(point)) == pytest.approx(expected, rel=1e-12)
+    # the phase is no sensory input and is never scaled; physical units leave the genome alone
+    assert gait_from_formulas(physical, genome).formula("hip_pitch") == physical.amplitude * genome[0]
+    back = genome_from_gait(scaled, spec)["hip_pitch"]
+    assert float(back.subs(point)) == pytest.approx(float(genome[0].subs(point)), rel=1e-12)
+    assert WalkTask.from_dict(scaled.to_dict()) == scaled
+    old = {k: v for k, v in scaled.to_dict().items() if k != "input_scales"}
+    assert WalkTask.from_dict(old).input_scales == {}
+
+
+@pytest.mark.parametrize("scales, message", [
+    ({"gyro": 1.0}, "unknown feedback input 'gyro'"), ({"pitch": 0.0}, "positive number"),
+    ({"pitch": float("inf")}, "positive number"), ({"roll": True}, "positive number"),
+])
+def test_bad_input_scales_say_what_to_fix(scales, message):
+    with pytest.raises(ValueError, match=message):
+        WalkTask(name="t", input_scales=scales)
+
+
+def test_the_input_scales_follow_their_stated_rule():
+    # symgait.sensors: the largest 99th percentile of |input| over 30 s of the short-step CPG on -14, 0
+    # and +10 degrees, to one significant digit
+    import numpy as np
+
+    from symgait.cpg import short_step_spec
+    from symgait.gait import FormulaController
+    from symgait.sensors import FEEDBACK_SCALES, FEEDBACK_SOURCES
+    from symgait.sim import WorldConfig, run_episode
+
+    largest = dict.fromkeys(FEEDBACK_SCALES, 0.0)
+    for slope in (-14.0, 0.0, 10.0):
+        result = run_episode(FormulaController(short_step_spec()), WorldConfig(slope_deg=slope), 30.0)
+        assert not result.fell
+        series = result.timeseries.iloc[len(result.timeseries) // 10:]
+        for name, (left, _, _) in FEEDBACK_SOURCES.items():
+            largest[name] = max(largest[name], float(np.percentile(np.abs(series[left]), 99)))
+    assert {name: float(f"{value:.1g}") for name, value in largest.items()} == FEEDBACK_SCALES

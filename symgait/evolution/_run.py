@@ -19,7 +19,7 @@ from symgait.gp import FAILED, GPEngine, Score, evolve
 from symgait.runs import (CHECKPOINT_FILE, HISTORY_FILE, RUN_FILE, RUN_FORMAT, RunError, atomic_write_text,
                           check_run_dir_free, is_run_dir, mark_latest, read_json, write_json)
 from symgait.serialize import FormatError
-from symgait.walking import FITNESS_FORMULA
+from symgait.walking import FITNESS_FORMULA, genome_from_gait
 
 from ._fitness import GaitFitness
 from ._settings import EvolveSettings, SettingsError
@@ -65,8 +65,7 @@ class RunState:
 def _baseline_genome(settings: EvolveSettings) -> dict:
     from symgait.cpg import hand_tuned_spec
 
-    spec = hand_tuned_spec(settings.seed_gait)  # genomes are in units of the task's amplitude (gait_from_formulas)
-    return {dof: spec.formula(dof) / settings.task.amplitude for dof in settings.gp.slots}
+    return genome_from_gait(settings.task, hand_tuned_spec(settings.seed_gait))
 
 
 def load_run(run_dir: Path) -> RunState:

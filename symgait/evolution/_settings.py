@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from symgait.gp import GPConfig, PrimitiveSet
+from symgait.gp import VARIATION_OPERATORS, GPConfig, PrimitiveSet
 from symgait.walking import DEFAULT_EVOLVED_DOFS, WalkTask, make_task
 
 __all__ = ["EvolveSettings", "PRESETS", "settings_from_preset", "SettingsError"]
@@ -94,8 +94,14 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          duration: float | None = None, seed_with_baseline: bool = False,
                          timeout: float | None = None, slopes: tuple[float, ...] | None = None,
                          fall_penalty: float | None = None, early_fall_penalty: float | None = None,
-                         seed_gait: str | None = None, aggregate: str | None = None) -> EvolveSettings:
-    """A preset with the user's overrides; errors name the option to fix."""
+                         seed_gait: str | None = None, aggregate: str | None = None,
+                         scaled_inputs: bool = False, variation: dict | None = None) -> EvolveSettings:
+    """A preset with the user's overrides; errors name the option to fix.
+
+    scaled_inputs: genomes read each feedback input divided by its typical magnitude
+    (``symgait.sensors.FEEDBACK_SCALES``) rather than in physical units.
+    variation: operator name -> weight, replacing the weights of the named operators only.
+    """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
     task_name, task_overrides, pop, gens, fb = PRESETS[preset]
@@ -117,6 +123,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         if aggregate not in AGGREGATES:
             raise SettingsError(f"--aggregate must be one of {', '.join(AGGREGATES)}, got {aggregate!r}")
         overrides["aggregate"] = aggregate
+    if scaled_inputs:
+        from symgait.sensors import FEEDBACK_SCALES
+
+        overrides["input_scales"] = dict(FEEDBACK_SCALES)
     if slopes is not None:
         overrides["slopes"] = tuple(float(x) for x in slopes)
         overrides["course"] = None
@@ -138,6 +148,14 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     try:
         task = make_task(task_name, **overrides)
         gp = _gp(population or pop, fb if feedback is None else feedback)
+        if variation:
+            unknown = sorted(set(variation) - set(VARIATION_OPERATORS))
+            if unknown:
+                raise SettingsError(f"--variation: unknown operator {unknown[0]!r}; choose from "
+                                    f"{', '.join(VARIATION_OPERATORS)}")
+            weights = dict(gp.variation)
+            weights.update({name: float(w) for name, w in variation.items()})
+            gp = replace(gp, variation=tuple(weights.items()))
         if gp.elite >= gp.population_size:
             gp = replace(gp, elite=gp.population_size - 1)
         return EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,

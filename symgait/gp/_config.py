@@ -21,7 +21,7 @@ GAIT_SLOTS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "
 # Variation operators by name; crossovers take two parents, the others one.
 VARIATION_OPERATORS: tuple[str, ...] = (
     "subtree_crossover", "slot_swap", "subtree_mutation", "point_mutation",
-    "constant_perturbation", "shrink", "hoist", "reproduction",
+    "constant_perturbation", "shrink", "hoist", "reproduction", "insertion",
 )
 DEFAULT_VARIATION: tuple[tuple[str, float], ...] = (
     ("subtree_crossover", 0.5), ("slot_swap", 0.1), ("subtree_mutation", 0.15),

@@ -8,6 +8,9 @@ probability ``config.internal_node_bias`` when the tree has one, else a leaf.
 * subtree_crossover: swap random subtrees of the same slot of two parents (two children);
 * slot_swap: swap whole slot expressions between two parents (uniform over slots, two children);
 * subtree_mutation: replace a random subtree with a grown tree of depth <= ``mutation_depth``;
+* insertion: a random subtree x becomes ``op(x, t)`` or ``op(t, x)``, with op a two-argument function
+  (add, sub, mul, pdiv by their weights) and t a grown tree of depth < ``mutation_depth``: a formula
+  grows by a term (a CPG is a sum of primitives) or a factor, and keeps what it had;
 * point_mutation: a leaf becomes another terminal, a function node another function of its arity;
 * constant_perturbation: one constant c becomes c + N(0, sigma * max(|c|, 0.1)), re-rounded;
 * shrink: a function node is replaced by one of its arguments;
@@ -116,6 +119,15 @@ class Variation:
         path = self._point(rng, expr)
         depth = int(rng.integers(self.config.mutation_depth + 1))
         return replace_at(expr, path, self.prims.tree(rng, depth, "grow"))
+
+    def _insertion(self, rng, expr):
+        path = self._point(rng, expr)
+        op = self.prims.operator(rng, arity=2)
+        if op is None:
+            return None
+        x = subtree_at(expr, path)
+        term = self.prims.tree(rng, int(rng.integers(max(1, self.config.mutation_depth))), "grow")
+        return replace_at(expr, path, op.build(x, term) if rng.random() < 0.5 else op.build(term, x))
 
     def _point_mutation(self, rng, expr):
         path = self._point(rng, expr)
