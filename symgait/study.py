@@ -110,14 +110,17 @@ KINDS: dict[str, Variant] = {
     # (0.15*pitch on the hip) already walks: within the search's easy reach.
     "edgeopen": Variant("slope", False, _EDGE_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
     "edgefb": Variant("slope", True, _EDGE_SLOPES, **_RANGE, seed_gait="cpg-short", aggregate="min"),
-    # The robust pair again with a search that can reach a feedback term in one step. Insertion mutation
-    # adds a term to a formula and keeps the rest (the other operators replace what they touch, so a seed
-    # gait cannot gain a term without losing one), and the feedback run's sensory leaves read each input
-    # in units of its typical magnitude (symgait.sensors.FEEDBACK_SCALES), so that constants in [-1, 1]
-    # are useful gains for every input: pitch in rad alone is 0.29 on -14 degrees, cop_x in m 0.1.
-    # Insertion also serves the open-loop control, so the pair stays matched. Two seeds each.
-    "growopen": Variant("slope", False, _SHORT_SLOPES, **_GROW),
-    "growfb": Variant("slope", True, _SHORT_SLOPES, **_GROW, scaled_inputs=True),
+    # The edge pair again with a search that can add a term in one step: insertion mutation grows a formula
+    # by a term and keeps the rest, whereas the other operators replace what they touch, so that the seed
+    # could not gain the one pitch leaf on hip pitch (0.15*pitch in radians) that walks -15 degrees without
+    # losing a term it needs. Insertion also serves the open-loop control, so the pair stays matched.
+    "growopen": Variant("slope", False, _EDGE_SLOPES, **_GROW),
+    "growfb": Variant("slope", True, _EDGE_SLOPES, **_GROW),
+    # And with sensory leaves in units of each input's typical magnitude (symgait.sensors.FEEDBACK_SCALES),
+    # so that constants in [-1, 1] are useful gains for every input (cop_x in metres is 0.1 at most, pitch
+    # in radians 0.3). The lone pitch leaf is then a gain of 0.5, which falls on -15 degrees after 20 s;
+    # 0.15 and 0.3 walk it, and so does 1.0 at -16, where 0.5 falls after 11 s.
+    "scaledfb": Variant("slope", True, _EDGE_SLOPES, **_GROW, scaled_inputs=True),
 }
 ALL_KINDS = tuple(KINDS)
 SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)

@@ -98,6 +98,10 @@ def test_a_variant_with_its_own_budget_says_so_and_names_its_seed_gait():
     assert "population 32, 16 generations, 30 s episodes on -16, 0, 10 degrees" in note
     assert note.endswith("seeded with cpg-short.")
     assert "seeded" not in KINDS["rangefb"].own_budget_note("rangefb", config)
+    assert KINDS["growfb"].own_budget_note("growfb", config).endswith(
+        "scored by the worst slope, insertion mutation weight 0.15.")
+    assert KINDS["scaledfb"].own_budget_note("scaledfb", config).endswith(
+        "insertion mutation weight 0.15, sensory inputs scaled to their typical magnitude.")
 
 
 def test_every_variant_makes_valid_settings_and_open_loop_ones_seed_open_loop_gaits():
@@ -121,13 +125,13 @@ def test_the_committed_runs_are_what_the_study_commands_start(results, seed_base
     from pathlib import Path
 
     from symgait.evolution import load_run
-    from symgait.runs import is_run_dir
+    from symgait.runs import CHECKPOINT_FILE, is_run_dir
     from symgait.study import _kind_of, variant_settings
 
     root = Path(__file__).resolve().parent.parent / results / "runs"
     config = StudyConfig(seeds=3, slope_seeds=2, population=24, generations=12, episode=10.0,
                          seed_baseline=seed_baseline)
-    runs = [d for d in sorted(root.iterdir()) if is_run_dir(d)]
+    runs = [d for d in sorted(root.iterdir()) if is_run_dir(d) and (d / CHECKPOINT_FILE).is_file()]
     assert len(runs) >= 7
     for run in runs:
         kind, seed = _kind_of(run.name), int(run.name.rpartition("-s")[2])
