@@ -103,8 +103,11 @@ def baseline_controller(params: CPGParams = BASELINE) -> FormulaController:
 SHORT_STEP = BASELINE.replace(compass=0.03)
 # Hip-pitch feedback on torso pitch, ``hip_pitch += k * pitch`` (a hip strategy: the torso pitching forward,
 # as it does downhill, extends the hips and brings it back). Measured on the short-step CPG in 30 s
-# episodes: k = 0.15 walks down to -15 degrees, 0.7 and 1.0 to -16 (the open-loop gait falls at -15);
-# 1.5 falls at -16 and at +10; the opposite sign falls at -10. Uphill it changes nothing: +11 still falls.
+# episodes: on -16 degrees, k = 0.7, 0.9, 1.0, 1.2 and 1.3 walk, while 0.3, 0.5, 0.6, 0.8 and 1.1 fall after
+# 7-22 s and the open-loop gait after 3.7 s; on -15, 0.15 and 0.3 walk, 0.05, 0.1, 0.2, 0.4 and 0.5 fall after
+# 9-25 s (the open-loop gait after 17 s). Near its slope limit, whether a gait lasts 30 s turns on small
+# changes; the feedback's robust effect is the later fall. 1.5 falls at -16 and at +10; the opposite sign
+# falls at -10. Uphill it changes nothing: +11 still falls.
 PITCH_FEEDBACK_GAIN = 1.0
 
 

@@ -88,7 +88,8 @@ _SHORT_SLOPES = (-16.0, 0.0, 10.0)
 _EDGE_SLOPES = (-15.0, 0.0, 10.0)
 _RANGE = dict(population=32, generations=16, episode=30.0, slope_task=True, seeds=1, fall_penalty=3.0,
               early_fall_penalty=1.5)
-_GROW = dict(_RANGE, seeds=2, seed_gait="cpg-short", aggregate="min", variation=(("insertion", 0.15),))
+_GROW = dict(_RANGE, seed_gait="cpg-short", aggregate="min", variation=(("insertion", 0.15),))
+_REFLEX = dict(_RANGE, seed_gait="cpg-short", aggregate="min", fall_penalty=0.3, early_fall_penalty=0.0)
 KINDS: dict[str, Variant] = {
     "open": Variant("flat", False),
     "feedback": Variant("flat", True),
@@ -121,6 +122,17 @@ KINDS: dict[str, Variant] = {
     # in radians 0.3). The lone pitch leaf is then a gain of 0.5, which falls on -15 degrees after 20 s;
     # 0.15 and 0.3 walk it, and so does 1.0 at -16, where 0.5 falls after 11 s.
     "scaledfb": Variant("slope", True, _EDGE_SLOPES, **_GROW, scaled_inputs=True),
+    # Why the searches above stand still: with the worst slope as fitness and a fall costing 3 m or more, standing
+    # (score 0) beats every gait that falls, and on -16 degrees pitch feedback on the hip delays the fall (from 4 s
+    # to 15-22 s at gains 0.6-1.1) long before it walks 30 s (0.7, 0.9, 1.0, 1.2, 1.3), so no gradient leads from
+    # the seed to a feedback gait through gaits that score above standing still. The reflex pair trains on
+    # -16, 0 and +10 degrees with a fall costing 0.3 m: there, the distance walked before a late fall outscores
+    # standing. The feedback run adds the reflex mutation (f + c*s for a random input s, an ERC gain c) to
+    # insertion, with scaled inputs (a gain of 0.7 rad/rad on pitch is then 1.4 in genome units, within reach
+    # of constant perturbation); its open-loop control has insertion, and no sensory input to make a reflex of.
+    "reflexopen": Variant("slope", False, _SHORT_SLOPES, **_REFLEX, variation=(("insertion", 0.15),)),
+    "reflexfb": Variant("slope", True, _SHORT_SLOPES, **_REFLEX, scaled_inputs=True,
+                        variation=(("insertion", 0.15), ("reflex", 0.3))),
 }
 ALL_KINDS = tuple(KINDS)
 SLOPE_TASK_KINDS = tuple(k for k, v in KINDS.items() if v.slope_task)

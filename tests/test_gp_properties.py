@@ -152,3 +152,22 @@ def test_insertion_keeps_the_formula_and_adds_a_term_or_a_factor(seed, head):
     for old, new in changed:
         rest = (new - old) if head == "add" else (new / old)
         assert rest.is_Number and rest != (0 if head == "add" else 1), new
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), feedback=st.booleans())
+def test_a_reflex_adds_one_gain_times_one_sensory_input(seed, feedback):
+    phi = INPUT_SYMBOLS[0]
+    config = GPConfig(primitives=PrimitiveSet.gait(feedback=feedback), population_size=4)
+    prims = Primitives(config.primitives)
+    parent = Genome(config.slots, tuple(0.5 * sympy.sin(phi) for _ in config.slots))
+    child = Variation(prims, config).apply("reflex", np.random.default_rng(seed), [parent])[0]
+    changed = [(old, new) for old, new in zip(parent.exprs, child.exprs) if old != new]
+    if not feedback:
+        assert not changed
+        return
+    assert len(changed) <= 1  # a zero gain (an ERC rounded to 0) changes nothing
+    for old, new in changed:
+        term = new - old
+        (sensor,) = term.free_symbols
+        assert str(sensor) in FEEDBACK_INPUTS and (term / sensor).is_Number

@@ -22,6 +22,7 @@ GAIT_SLOTS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "
 VARIATION_OPERATORS: tuple[str, ...] = (
     "subtree_crossover", "slot_swap", "subtree_mutation", "point_mutation",
     "constant_perturbation", "shrink", "hoist", "reproduction", "insertion",
+    "reflex",
 )
 DEFAULT_VARIATION: tuple[tuple[str, float], ...] = (
     ("subtree_crossover", 0.5), ("slot_swap", 0.1), ("subtree_mutation", 0.15),

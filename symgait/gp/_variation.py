@@ -11,6 +11,8 @@ probability ``config.internal_node_bias`` when the tree has one, else a leaf.
 * insertion: a random subtree x becomes ``op(x, t)`` or ``op(t, x)``, with op a two-argument function
   (add, sub, mul, pdiv by their weights) and t a grown tree of depth < ``mutation_depth``: a formula
   grows by a term (a CPG is a sum of primitives) or a factor, and keeps what it had;
+* reflex: a slot's formula f becomes ``f + c*s``, a new linear feedback pathway from a random sensory
+  input s with an ERC gain c (with feedback only; without, the parent is returned);
 * point_mutation: a leaf becomes another terminal, a function node another function of its arity;
 * constant_perturbation: one constant c becomes c + N(0, sigma * max(|c|, 0.1)), re-rounded;
 * shrink: a function node is replaced by one of its arguments;
@@ -128,6 +130,12 @@ class Variation:
         x = subtree_at(expr, path)
         term = self.prims.tree(rng, int(rng.integers(max(1, self.config.mutation_depth))), "grow")
         return replace_at(expr, path, op.build(x, term) if rng.random() < 0.5 else op.build(term, x))
+
+    def _reflex(self, rng, expr):
+        if not self.prims.feedback:
+            return None
+        sensor = self.prims.feedback[int(rng.integers(len(self.prims.feedback)))]
+        return expr + self.prims.constant(rng) * sensor
 
     def _point_mutation(self, rng, expr):
         path = self._point(rng, expr)
