@@ -89,7 +89,7 @@ _EDGE_SLOPES = (-15.0, 0.0, 10.0)
 _RANGE = dict(population=32, generations=16, episode=30.0, slope_task=True, seeds=1, fall_penalty=3.0,
               early_fall_penalty=1.5)
 _GROW = dict(_RANGE, seed_gait="cpg-short", aggregate="min", variation=(("insertion", 0.15),))
-_REFLEX = dict(_RANGE, seed_gait="cpg-short", aggregate="min", fall_penalty=0.3, early_fall_penalty=0.0)
+_REFLEX = dict(_RANGE, seeds=2, seed_gait="cpg-short", aggregate="min", fall_penalty=0.3, early_fall_penalty=0.0)
 KINDS: dict[str, Variant] = {
     "open": Variant("flat", False),
     "feedback": Variant("flat", True),
