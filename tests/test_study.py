@@ -126,7 +126,7 @@ def test_the_committed_runs_are_what_the_study_commands_start(results, seed_base
 
     from symgait.evolution import load_run
     from symgait.runs import CHECKPOINT_FILE, is_run_dir
-    from symgait.study import _kind_of, variant_settings
+    from symgait.study import kind_of, variant_settings
 
     root = Path(__file__).resolve().parent.parent / results / "runs"
     config = StudyConfig(seeds=3, slope_seeds=2, population=24, generations=12, episode=10.0,
@@ -134,7 +134,7 @@ def test_the_committed_runs_are_what_the_study_commands_start(results, seed_base
     runs = [d for d in sorted(root.iterdir()) if is_run_dir(d) and (d / CHECKPOINT_FILE).is_file()]
     assert len(runs) >= 7
     for run in runs:
-        kind, seed = _kind_of(run.name), int(run.name.rpartition("-s")[2])
+        kind, seed = kind_of(run.name), int(run.name.rpartition("-s")[2])
         assert load_run(run).settings == variant_settings(config, kind, seed), run.name
 
 
