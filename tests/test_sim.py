@@ -8,7 +8,7 @@ import pytest
 import sympy
 
 from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
-from symgait.robot import JOINT_NAMES, LOWER, N_JOINTS, UPPER, joint_index
+from symgait.robot import JOINT_NAMES, N_JOINTS, UPPER, joint_index
 from symgait.sensors import N_SENSORS, SENSOR_NAMES
 from symgait.sim import (COURSES, ConfigError, Simulation, WorldConfig, run_episode, terrain_of)
 from symgait.sim.bench import StandingController, bench_sim
