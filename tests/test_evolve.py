@@ -216,8 +216,8 @@ def test_a_feedback_seed_in_scaled_inputs_is_the_hand_tuned_gait():
 @pytest.mark.parametrize("args, message", [
     (["--variation", "insertion"], "--variation takes NAME=WEIGHT"),
     (["--variation", "insertion=lots"], "--variation takes NAME=WEIGHT"),
-    (["--variation", "grafting=0.1"], "--variation: unknown operator 'grafting'"),
-    (["--variation", "insertion=-1"], "weight of 'insertion' must be a finite number >= 0"),
+    (["--variation", "grafting=0.1"], "--variation: GPConfig.variation: unknown name 'grafting'; choose from"),
+    (["--variation", "insertion=-1"], "--variation: GPConfig.variation: weight of 'insertion' must be a finite"),
     (["--resume", "--scaled-inputs"], "drop --scaled-inputs"),
 ])
 def test_bad_search_options_are_one_line_and_exit_2(args, message, runs_env):

@@ -11,14 +11,14 @@ SLOPES = (-16.0, 10.0)
 
 def run(job):
     from symgait.gait import INPUT_SYMBOLS, FormulaController
+    from symgait.sensors import FEEDBACK_INPUTS
     from symgait.serialize import gait_from_dict
     from symgait.sim import WorldConfig, run_episode
 
     gain, slope = job
     with open("results/ablation/reflexfb-s0-no-pitch.json") as f:
         spec = gait_from_dict(json.load(f))
-    pitch = INPUT_SYMBOLS[1 + 1]  # phi, roll, pitch, ...
-    assert str(pitch) == "pitch"
+    pitch = INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("pitch")]
     formulas = dict(spec.formulas)
     formulas["knee"] = spec.formula("knee") + gain * pitch
     r = run_episode(FormulaController(replace(spec, formulas=formulas)), WorldConfig(slope_deg=slope), 30.0,

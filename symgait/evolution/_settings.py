@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from symgait.gp import VARIATION_OPERATORS, GPConfig, PrimitiveSet
+from symgait.gp import GPConfig, PrimitiveSet
 from symgait.walking import DEFAULT_EVOLVED_DOFS, WalkTask, make_task
 
 __all__ = ["EvolveSettings", "PRESETS", "settings_from_preset", "SettingsError"]
@@ -149,13 +149,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         task = make_task(task_name, **overrides)
         gp = _gp(population or pop, fb if feedback is None else feedback)
         if variation:
-            unknown = sorted(set(variation) - set(VARIATION_OPERATORS))
-            if unknown:
-                raise SettingsError(f"--variation: unknown operator {unknown[0]!r}; choose from "
-                                    f"{', '.join(VARIATION_OPERATORS)}")
-            weights = dict(gp.variation)
-            weights.update({name: float(w) for name, w in variation.items()})
-            gp = replace(gp, variation=tuple(weights.items()))
+            try:  # GPConfig checks names and weights; the error names the option
+                gp = replace(gp, variation=tuple({**dict(gp.variation), **variation}.items()))
+            except ValueError as exc:
+                raise SettingsError(f"--variation: {exc}") from None
         if gp.elite >= gp.population_size:
             gp = replace(gp, elite=gp.population_size - 1)
         return EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
