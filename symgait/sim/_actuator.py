@@ -33,6 +33,8 @@ from dataclasses import asdict, dataclass, field
 import dartpy as dart
 import numpy as np
 
+_clip = np._core.umath.clip if hasattr(np, "_core") else np.core.umath.clip  # the ufunc itself
+
 from ._params import check_numbers, sources
 
 __all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators"]
@@ -167,10 +169,9 @@ class MX28Actuators:
 
     def apply(self, q: np.ndarray) -> None:
         """Write this physics step's joint forces for positions q (call before every ``world.step()``)."""
-        # In place, with np.minimum/np.maximum rather than np.clip: on 26-vectors the call overhead
-        # is the cost, and this runs every physics step.
-        skeleton = self._skeleton
-        omega = skeleton.getVelocities()
+        # In place, with the clip ufunc rather than np.clip's Python wrapper: on 26-vectors the call
+        # overhead is the cost, and this runs every physics step. Same arithmetic, same order.
+        omega = self._skeleton.getVelocities()
         error, band, force, friction = self._error, self._band, self.force, self._friction
         if self._res:
             np.multiply(q, self._inv_res, out=error)
@@ -179,19 +180,16 @@ class MX28Actuators:
             np.subtract(self._goal, error, out=error)
         else:
             np.subtract(self._goal, q, out=error)
-        np.minimum(error, self._half_play, out=band)       # the dead band of the play
-        np.maximum(band, -self._half_play, out=band)
+        _clip(error, -self._half_play, self._half_play, out=band)   # the dead band of the play
         error -= band
         error *= self._gain
-        np.minimum(error, 1.0, out=error)
-        np.maximum(error, -1.0, out=error)                 # the duty
+        _clip(error, -1.0, 1.0, out=error)                           # the duty
         np.multiply(self._stall, error, out=force)
         np.multiply(omega, self._inv_omega_s, out=friction)
-        np.minimum(friction, 1.0, out=friction)
-        np.maximum(friction, -1.0, out=friction)
+        _clip(friction, -1.0, 1.0, out=friction)
         friction *= self._coulomb
         force -= friction
-        skeleton.setForces(force)
+        self._skeleton.setForces(force)
 
     def after_step(self) -> None:
         pass

@@ -126,6 +126,13 @@ def _quantiser(full_range: float, bits: int):
     return 2 * full_range / (1 << int(bits))
 
 
+def _counts(value: float, step: float, full_range: float) -> float:
+    """``value`` read as a whole number of ``step`` within +/- ``full_range`` (np.rint's half-even)."""
+    if not math.isfinite(value):
+        return value if value != value else math.copysign(full_range, value)
+    return max(-full_range, min(full_range, round(value / step) * step))
+
+
 def neutral_observation() -> np.ndarray:
     """An observation of the robot standing still on both feet (used for the posture at t = 0)."""
     obs = np.zeros(N_SENSORS)
@@ -185,6 +192,8 @@ class Sensors:
         self._v_imu = (0.0, 0.0, 0.0)
         self._rng = None
         self._bias = np.zeros(6)
+        self._bias_list = [0.0] * 6
+        self._noise_sd = None
         self._tilt = None            # (roll, pitch) estimate
         self._forces = [0.0] * 11    # the period's force moments (see _sum_forces)
         self._points = []            # the period's contacts: (x, y, z, normal force)
@@ -214,6 +223,8 @@ class Sensors:
             self._bias = rng.uniform(-1.0, 1.0, 6) * np.array([p.gyro_bias] * 3 + [p.acc_bias] * 3)
         else:
             self._bias = np.zeros(6)
+        self._bias_list = self._bias.tolist()
+        self._noise_sd = ((p.gyro_noise,) * 3 + (p.acc_noise,) * 3) if (p.gyro_noise or p.acc_noise) else None
         self._tilt = None
         self._forces = [0.0] * 11
         self._points = []
@@ -221,16 +232,17 @@ class Sensors:
 
     def _imu(self, true_values):
         """Gyro and accelerometer as the CM-730 reads them: bias, noise, 10-bit counts."""
-        p = self.params
-        values = np.asarray(true_values) + self._bias
-        if self._rng is not None and (p.gyro_noise or p.acc_noise):
-            values += self._rng.standard_normal(6) * (p.gyro_noise, p.gyro_noise, p.gyro_noise,
-                                                      p.acc_noise, p.acc_noise, p.acc_noise)
+        # Float arithmetic on six values, in numpy's order (value + bias, + noise * sd, counts):
+        # numpy's per-call overhead on 6-vectors was a sixth of an observation's cost.
+        values = [v + b for v, b in zip(true_values, self._bias_list)]
+        if self._noise_sd is not None and self._rng is not None:
+            values = [v + z * sd for v, z, sd in zip(values, self._rng.standard_normal(6).tolist(),
+                                                      self._noise_sd)]
         if self._gyro_q:
-            g, a = self._gyro_q, self._acc_q
-            values[:3] = np.clip(np.rint(values[:3] / g) * g, -p.gyro_range, p.gyro_range)
-            values[3:] = np.clip(np.rint(values[3:] / a) * a, -p.acc_range, p.acc_range)
-        return values.tolist()
+            g, a, p = self._gyro_q, self._acc_q, self.params
+            values = [_counts(v, g, p.gyro_range) for v in values[:3]] + \
+                     [_counts(v, a, p.acc_range) for v in values[3:]]
+        return values
 
     def _estimate_tilt(self, gx, gy, gz, ax, ay, az):
         """Complementary filter: the gyro's Euler rates, corrected towards the accelerometer's tilt."""
