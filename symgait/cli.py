@@ -86,7 +86,7 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
 
         out_dir = RUNS_ROOT() / "simulate" / _slug(f"{label}-{_world_label(world)}")
     _writable(out_dir, "--out directory")  # before the episodes, not after them
-    from symgait.rates import run_rate
+    from symgait.walking import run_rate
 
     rate = run_rate(controller, world, duration, episodes=episodes, seed=seed, record=True)
     result = rate.results[0]
@@ -488,7 +488,7 @@ def bench_sim_cmd(steps, episode_duration, as_json):
     cost_vs_velocity_servo: this model's episode wall time per simulated second over that of the
     model before the MX-28 rewrite (its own CPG), measured alternately.
     """
-    from symgait.cpg import VELOCITY_SERVO_BASELINE, baseline_controller
+    from symgait.walking import VELOCITY_SERVO_BASELINE, baseline_controller
     from symgait.sim.bench import bench_sim
 
     _print_bench(bench_sim(steps=steps, controller=baseline_controller(), episode_duration=episode_duration,

@@ -29,7 +29,7 @@ def resolve_gait(name: str, *, rank: int = 1):
     """The GaitSpec behind a name (baseline, gait/genome JSON, best, run directory) and a label."""
     from symgait.serialize import FormatError, gait_from_dict
 
-    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+    from symgait.walking import HAND_TUNED, hand_tuned_spec
 
     if name == "baseline":
         return hand_tuned_spec(name), "baseline CPG"
@@ -73,7 +73,7 @@ def resolve_controller(name: str, *, rank: int = 1):
             return load_controller(path), path.name
         except ExportError as exc:
             raise ResolveError(str(exc)) from None
-    from symgait.gait import FormulaController
+    from symgait.walking import FormulaController
 
     spec, label = resolve_gait(name, rank=rank)
     return FormulaController(spec), label

@@ -17,7 +17,7 @@ import sympy
 from symgait.operators import OPERATOR_BY_NAME, operator_of
 
 if TYPE_CHECKING:  # the gait module imports this one; import it for annotations only
-    from symgait.gait import GaitSpec
+    from symgait.walking import GaitSpec
 
 __all__ = ["FormatError", "expr_to_tree", "tree_to_expr", "gait_to_dict", "gait_from_dict",
            "MAX_TREE_NODES"]
@@ -114,7 +114,7 @@ def _number(data: dict, key: str, default=None) -> float:
 
 
 def gait_from_dict(data) -> "GaitSpec":
-    from symgait.gait import INPUT_SYMBOLS, GaitSpec
+    from symgait.walking import INPUT_SYMBOLS, GaitSpec
 
     if not isinstance(data, dict) or data.get("format") != "symgait-gait/1":
         raise FormatError("gait: not a symgait gait (expected an object with format 'symgait-gait/1')")

@@ -19,12 +19,11 @@ import numpy as np
 import pandas as pd
 
 from symgait.evolution import gait_from_run, load_run, markdown_table, resume_run, start_run
-from symgait.gait import FormulaController, GaitSpec
-from symgait.rates import walked
 from symgait.report import plain
 from symgait.runs import CHECKPOINT_FILE, RESULTS_CSV, atomic_write_text, is_run_dir
 from symgait.serialize import gait_from_dict, gait_to_dict
 from symgait.variants import ALL_KINDS, KINDS, SLOPE_TASK_KINDS, StudyConfig, Variant, kind_of, variant_settings
+from symgait.walking import FormulaController, GaitSpec, walked
 
 __all__ = ["StudyConfig", "EXPERIMENTS", "KINDS", "Variant", "variant_settings", "run_flat", "run_slopes",
            "run_slope_evolution", "run_course",
@@ -64,7 +63,7 @@ def study_controllers(config: StudyConfig, kinds=("open", "feedback"), progress=
                       references: bool = False) -> dict[str, GaitSpec]:
     """name -> GaitSpec of the baseline (with references, also the other hand-tuned gaits: the short-step
     CPG and its pitch-feedback variant) and the best of every evolution of the given kinds."""
-    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+    from symgait.walking import HAND_TUNED, hand_tuned_spec
 
     names = HAND_TUNED if references else ("baseline",)
     specs = {name: hand_tuned_spec(name) for name in names}
@@ -320,7 +319,7 @@ FEEDBACK_SLOPE = -16.0  # degrees: where hand-tuned pitch feedback walks and the
 def _functional_on_a_slope(config: StudyConfig, directory: Path) -> list[Path]:
     """What the feedback does where it matters: the short-step CPG without and with pitch feedback (and the
     evolved feedback gait with the widest walkable range, once the sweep has run) on FEEDBACK_SLOPE."""
-    from symgait.cpg import hand_tuned_spec
+    from symgait.walking import hand_tuned_spec
     from symgait.plots import plot_functional
     from symgait.sim import WorldConfig, run_episode
 
@@ -354,7 +353,7 @@ def _best_of_flat(config: StudyConfig, kind: str, *, include_falls: bool = False
 
 
 def _uses_feedback(controller: str, *, references: bool) -> bool:
-    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+    from symgait.walking import HAND_TUNED, hand_tuned_spec
 
     if references and controller in HAND_TUNED:
         return hand_tuned_spec(controller).uses_feedback

@@ -12,10 +12,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from symgait.gait import FormulaController
-from symgait.rates import WALKING_VELOCITY, WALKS_RATE, walked, wilson_interval
 from symgait.report import plain
 from symgait.serialize import gait_from_dict, gait_to_dict
+from symgait.walking import WALKING_VELOCITY, WALKS_RATE, FormulaController, walked, wilson_interval
 
 __all__ = ["RATE_CONTROLLERS", "RATE_SLOPES", "run_rates"]
 
@@ -26,7 +25,7 @@ RATE_SLOPES = (-16.0, -12.0, -8.0, -4.0, 4.0, 8.0, 10.0)
 
 def _gait(config, name: str, *, legacy: bool = False):
     """The controller's gait; under the old model, the hand-tuned gaits are that model's CPG."""
-    from symgait.cpg import HAND_TUNED, hand_tuned_spec, velocity_servo_spec
+    from symgait.walking import HAND_TUNED, hand_tuned_spec, velocity_servo_spec
     from symgait.evolution import gait_from_run
 
     if name in HAND_TUNED:

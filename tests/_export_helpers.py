@@ -10,10 +10,10 @@ from hypothesis import strategies as st
 
 from symgait.export import ExportError
 from symgait.export._table import check_formula
-from symgait.gait import INPUT_SYMBOLS, GaitSpec
 from symgait.operators import GP_FUNCTIONS, bell, pdiv
 from symgait.robot import JOINT_NAMES, LEG_DOFS, LOWER, UPPER
 from symgait.sensors import N_SENSORS
+from symgait.walking import INPUT_SYMBOLS, GaitSpec
 
 PHI = INPUT_SYMBOLS[0]
 ROLL, PITCH, DROLL, DPITCH, LOAD, LOAD_OTHER, COP_X, COP_Y = INPUT_SYMBOLS[1:]

@@ -11,11 +11,11 @@ import dartpy as dart
 import numpy as np
 import pytest
 
-from symgait.cpg import baseline_controller
 from symgait.robot import JOINT_NAMES, N_JOINTS, joint_index
 from symgait.sim import (ConfigError, MX28Actuators, MX28Params, Randomization, SensorParams, Simulation,
                          WorldConfig, episode_seed, run_episode)
 from symgait.sim.bench import StandingController
+from symgait.walking import baseline_controller
 
 PARAMS = MX28Params()
 

@@ -7,10 +7,9 @@ import json
 import pytest
 
 from symgait.cli import main
-from symgait.cpg import BASELINE, baseline_spec
 from symgait.evolution.bench_search import (SearchBenchConfig, Validate, _plain_spec, bench_search, cpg_params,
                                             search_markdown)
-from symgait.walking import make_task
+from symgait.walking import BASELINE, baseline_spec, make_task
 
 
 def test_the_peer_seeded_with_the_cpg_starts_from_the_cpg_and_every_method_reports():

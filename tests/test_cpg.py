@@ -5,15 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from symgait.cpg import BASELINE, baseline_controller, baseline_spec
 from symgait.robot import LOWER, UPPER, anatomical_sign, joint_index, leg_joint
 from symgait.sensors import N_SENSORS
 from symgait.sim import WorldConfig, run_episode
+from symgait.walking import BASELINE, baseline_controller, baseline_spec
 
 
 @pytest.fixture(scope="module")
 def flat_walks():
-    from symgait.rates import run_rate
+    from symgait.walking import run_rate
 
     return run_rate(baseline_controller(), WorldConfig(), 30.0, episodes=10, seed=0, record=True,
                     min_velocity=0.03)
@@ -22,7 +22,7 @@ def flat_walks():
 @pytest.fixture(scope="module")
 def flat_walk(flat_walks):
     """The first of the randomised episodes that walked."""
-    from symgait.rates import walked
+    from symgait.walking import walked
 
     return next(r for r in flat_walks.results if walked(r, min_velocity=0.03))
 
@@ -45,13 +45,13 @@ def test_a_walked_episode_goes_3_cm_per_s_within_the_torque_speed_line(flat_walk
 
 @pytest.fixture(scope="module")
 def old_flat_walk():
-    from symgait.cpg import VELOCITY_SERVO_BASELINE
+    from symgait.walking import VELOCITY_SERVO_BASELINE
 
     return run_episode(baseline_controller(VELOCITY_SERVO_BASELINE), WorldConfig.legacy(), 30.0)
 
 
 def test_the_old_cpg_walked_30_s_on_the_old_model(old_flat_walk):
-    from symgait.cpg import VELOCITY_SERVO_BASELINE
+    from symgait.walking import VELOCITY_SERVO_BASELINE
 
     r = old_flat_walk
     assert r.invalid is None
@@ -101,7 +101,7 @@ def test_spec_names_every_primitive():
 
 
 def test_the_hand_tuned_gaits_are_named_and_only_the_fb_one_reads_sensors():
-    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+    from symgait.walking import HAND_TUNED, hand_tuned_spec
 
     assert set(HAND_TUNED) == {"baseline", "cpg-short", "cpg-short-fb"}
     assert [hand_tuned_spec(n).uses_feedback for n in HAND_TUNED] == [False, False, True]
@@ -116,8 +116,8 @@ def test_pitch_feedback_walked_a_downhill_slope_the_open_loop_gait_fell_on_under
     # hip-pitch feedback on torso pitch kept it walking.
     from dataclasses import replace
 
-    from symgait.cpg import VELOCITY_SERVO_SHORT_STEP, short_step_spec
-    from symgait.gait import INPUT_SYMBOLS, FormulaController
+    from symgait.walking import VELOCITY_SERVO_SHORT_STEP, short_step_spec
+    from symgait.walking import INPUT_SYMBOLS, FormulaController
     from symgait.sensors import FEEDBACK_INPUTS
 
     spec = short_step_spec(params=VELOCITY_SERVO_SHORT_STEP)

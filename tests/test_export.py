@@ -14,10 +14,10 @@ from _export_helpers import PHI, ROLL, cpg_spec, feedback_spec, within_limits
 
 from symgait.export import (CompileError, CompilerNotFoundError, ExportError, controller_name, export_gait,
                             find_compiler, load_controller, name_from_label, render_c, render_python, slug)
-from symgait.gait import FormulaController, GaitSpec
 from symgait.robot import JOINT_NAMES
 from symgait.serialize import gait_from_dict
 from symgait.sensors import N_SENSORS
+from symgait.walking import FormulaController, GaitSpec
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 

@@ -8,9 +8,9 @@ import pytest
 from _export_helpers import cpg_spec, feedback_spec
 
 from symgait.export import export_gait, load_controller
-from symgait.gait import FormulaController
 from symgait.robot import JOINT_NAMES
 from symgait.sim import WorldConfig, run_episode
+from symgait.walking import FormulaController
 
 DURATION = 5.0
 COLUMNS = ["t", "com_x", "com_y", "com_z", *(f"q_{j}" for j in JOINT_NAMES), *(f"target_{j}" for j in JOINT_NAMES)]

@@ -15,10 +15,9 @@ from _export_helpers import (TOLERANCE, cpg_spec, extreme_observations, feedback
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symgait.cpg import baseline_spec
 from symgait.export import (CController, compile_shared_library, controller_name, export_gait,
                             load_python_controller)
-from symgait.gait import FormulaController
+from symgait.walking import FormulaController, baseline_spec
 
 STRICT = ("-Wall", "-Wextra", "-Werror", "-pedantic")
 _counter = itertools.count()

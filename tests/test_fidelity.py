@@ -8,12 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from symgait.cpg import baseline_controller
 from symgait.robot import N_JOINTS, joint_index
 from symgait.sim import ConfigError, WorldConfig, build_world, load_robot, run_episode
 from symgait.sim._model import CONTACT_LINKS, FEET, reduce_collision
 from symgait.sim._world import FIDELITIES
 from symgait.sim.bench import bench_sim
+from symgait.walking import baseline_controller
 
 
 def _collision_shapes(fidelity):

@@ -109,7 +109,7 @@ def test_hall_of_fame_is_a_pareto_front(serial_run):
 
 
 def test_seeding_with_hand_tuned_formulas():
-    from symgait.cpg import baseline_spec
+    from symgait.walking import baseline_spec
 
     spec = baseline_spec()
     seed = {dof: spec.formula(dof) for dof in GAIT_SLOTS}

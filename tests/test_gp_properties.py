@@ -10,12 +10,12 @@ import sympy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symgait.gait import INPUT_SYMBOLS
 from symgait.gp import (GAIT_SLOTS, VARIATION_OPERATORS, Genome, GPConfig, Primitives, PrimitiveSet, Variation,
                         check_expr, population_from_dict, population_to_dict, ramped_half_and_half,
                         replace_at, subtree_at, tree_depth, tree_size)
 from symgait.operators import OPERATOR_BY_NAME, bell, operator_of, pdiv, py_bell, py_pdiv
 from symgait.sensors import FEEDBACK_INPUTS
+from symgait.walking import INPUT_SYMBOLS
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

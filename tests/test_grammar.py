@@ -13,14 +13,13 @@ import sympy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symgait.gait import INPUT_SYMBOLS, FormulaController, phases
 from symgait.gp import (VARIATION_OPERATORS, Genome, GPConfig, GPEngine, Primitives, PrimitiveSet, Variation,
                         evolve, ramped_half_and_half)
 from symgait.gp.bench import hash_fitness
 from symgait.operators import bell, pdiv
 from symgait.sensors import N_SENSORS
 from symgait.serialize import FormatError
-from symgait.walking import WalkTask, gait_from_formulas, genome_from_gait
+from symgait.walking import INPUT_SYMBOLS, FormulaController, WalkTask, gait_from_formulas, genome_from_gait, phases
 
 PHI = INPUT_SYMBOLS[0]
 PITCH, ROLL = (sympy.Symbol(n, real=True) for n in ("pitch", "roll"))
@@ -51,7 +50,7 @@ def test_formulas_that_jump_or_are_not_periodic_are_not_sentences(expr, why):
 @pytest.mark.parametrize("name", ["baseline", "cpg-short", "cpg-short-fb"])
 @pytest.mark.parametrize("scaled", [False, True])
 def test_the_hand_tuned_gaits_are_sentences_and_seed_without_translation(name, scaled):
-    from symgait.cpg import hand_tuned_spec
+    from symgait.walking import hand_tuned_spec
     from symgait.evolution import settings_from_preset
 
     spec = hand_tuned_spec(name)

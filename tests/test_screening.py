@@ -7,11 +7,10 @@ import json
 import pytest
 import sympy
 
-from symgait.cpg import baseline_spec
 from symgait.evolution import GaitFitness, settings_from_preset
 from symgait.evolution._screening import ScreenConfig, ScreenedMap, screen_task
 from symgait.gp import Genome, SafeTask
-from symgait.walking import genome_from_gait, make_task
+from symgait.walking import baseline_spec, genome_from_gait, make_task
 
 PHI = sympy.Symbol("phi", real=True)
 

@@ -8,11 +8,11 @@ import pandas as pd
 import pytest
 import sympy
 
-from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
 from symgait.robot import JOINT_NAMES, N_JOINTS, UPPER, joint_index
 from symgait.sensors import N_SENSORS, SENSOR_NAMES
 from symgait.sim import (COURSES, ConfigError, SensorParams, Simulation, WorldConfig, run_episode, terrain_of)
 from symgait.sim.bench import StandingController, bench_sim
+from symgait.walking import INPUT_SYMBOLS, FormulaController, GaitSpec
 
 WEIGHT = 2.925325 * 9.81
 CROUCH = {"hip_pitch": -0.4, "knee": 0.8, "ankle_pitch": -0.4}

@@ -117,7 +117,7 @@ def test_a_variant_with_its_own_budget_says_so_and_names_its_seed_gait():
 
 
 def test_every_variant_makes_valid_settings_and_open_loop_ones_seed_open_loop_gaits():
-    from symgait.cpg import hand_tuned_spec
+    from symgait.walking import hand_tuned_spec
     from symgait.study import KINDS, variant_settings
 
     for kind, v in KINDS.items():

@@ -6,12 +6,10 @@ from types import SimpleNamespace
 
 import pytest
 
-from symgait.cpg import baseline_spec
 from symgait.evolution import EPISODE_METRICS, GaitFitness
-from symgait.gait import INPUT_SYMBOLS
 from symgait.gp import Genome
-from symgait.walking import (FALL_PENALTY, INVALID_SCORE, TASKS, WalkTask, episode_score, gait_from_formulas,
-                             make_task)
+from symgait.walking import (FALL_PENALTY, INPUT_SYMBOLS, INVALID_SCORE, TASKS, WalkTask, baseline_spec, episode_score,
+                             gait_from_formulas, make_task)
 
 
 @pytest.mark.parametrize("name", sorted(TASKS))
@@ -69,7 +67,7 @@ def test_an_early_fall_costs_more_when_the_task_says_so():
 
 def test_the_fall_time_of_a_real_episode_counts_against_the_task_duration():
     # The CPG falls on +10 degrees after about 3 s; the episode ends there (the cause of the old constant penalty).
-    from symgait.cpg import baseline_controller
+    from symgait.walking import baseline_controller
     from symgait.sim import WorldConfig, run_episode
 
     result = run_episode(baseline_controller(), WorldConfig(slope_deg=10.0), 8.0, record=False)
@@ -164,8 +162,8 @@ def test_the_input_scales_follow_their_stated_rule():
     # short-step CPG on -14, 0 and +10 degrees, on that model, to one significant digit
     import numpy as np
 
-    from symgait.cpg import VELOCITY_SERVO_SHORT_STEP, short_step_spec
-    from symgait.gait import FormulaController
+    from symgait.walking import VELOCITY_SERVO_SHORT_STEP, short_step_spec
+    from symgait.walking import FormulaController
     from symgait.sensors import FEEDBACK_SCALES, FEEDBACK_SOURCES
     from symgait.sim import WorldConfig, run_episode
 

@@ -10,7 +10,7 @@ SLOPES = (-16.0, 10.0)
 
 
 def run(job):
-    from symgait.gait import INPUT_SYMBOLS, FormulaController
+    from symgait.walking import INPUT_SYMBOLS, FormulaController
     from symgait.sensors import FEEDBACK_INPUTS
     from symgait.serialize import gait_from_dict
     from symgait.sim import WorldConfig, run_episode

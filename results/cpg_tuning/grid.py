@@ -5,7 +5,7 @@
 import itertools
 from multiprocessing import Pool
 from symgait.sim import WorldConfig, run_episode
-from symgait.cpg import BASELINE, baseline_controller
+from symgait.walking import BASELINE, baseline_controller
 from tune_cpg import START3 as B
 def f(a):
     flex, bal, comp, fph = a

@@ -1,4 +1,4 @@
-"""Re-tune the hand-tuned CPG's parameters on the MX-28 motor model (symgait.cpg.BASELINE).
+"""Re-tune the hand-tuned CPG's parameters on the MX-28 motor model (symgait.walking.BASELINE).
 
 The CPG of the velocity-servo model falls on the motor model within 4 s (its posture sags on the
 compliant P-only servos and it leans back 0.1 rad). This script runs CMA-ES (pycma) on the seven
@@ -30,7 +30,7 @@ from pathlib import Path
 import cma
 import numpy as np
 
-from symgait.cpg import BASELINE, baseline_controller
+from symgait.walking import BASELINE, baseline_controller
 from symgait.sim import WorldConfig, episode_seed, run_episode
 
 NAMES = ("crouch", "lean", "balance", "flexion", "flexion_phase", "compass", "compass_phase")

@@ -25,9 +25,9 @@ sys.path.insert(0, str(ROOT))
 
 import dartpy as dart  # noqa: E402
 
-from symgait.cpg import baseline_controller  # noqa: E402
 from symgait.sim import WorldConfig, run_episode  # noqa: E402
 from symgait.sim import _world  # noqa: E402
+from symgait.walking import baseline_controller  # noqa: E402
 
 
 def _solver(world):

@@ -24,9 +24,9 @@ sys.path.insert(0, str(ROOT))
 
 from validate import GAITS  # noqa: E402
 
-from symgait.gait import FormulaController  # noqa: E402
 from symgait.resolve import resolve_gait  # noqa: E402
 from symgait.sim import Simulation, WorldConfig  # noqa: E402
+from symgait.walking import FormulaController  # noqa: E402
 
 
 def _episode(controller, config, duration):

@@ -67,7 +67,7 @@ def _episode(job):
     """Worker: one gait on one condition in the reference and the candidate world."""
     gait, condition, seed, base, candidate, duration = job
     os.chdir(ROOT)
-    from symgait.gait import FormulaController
+    from symgait.walking import FormulaController
     from symgait.resolve import resolve_gait
     from symgait.serialize import gait_from_dict
     from symgait.sim import WorldConfig, run_episode

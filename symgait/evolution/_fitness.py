@@ -8,9 +8,8 @@ which worker evaluated what.
 
 from __future__ import annotations
 
-from symgait.gait import FormulaController
 from symgait.report import plain
-from symgait.walking import WalkTask, episode_score, gait_from_formulas, task_fitness
+from symgait.walking import FormulaController, WalkTask, episode_score, gait_from_formulas, task_fitness
 
 __all__ = ["GaitFitness", "evaluate_gait", "EPISODE_METRICS"]
 

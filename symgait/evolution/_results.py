@@ -12,9 +12,8 @@ from pathlib import Path
 import pandas as pd
 import sympy
 
-from symgait.gait import GaitSpec
 from symgait.runs import RESULTS_CSV, RESULTS_MD, RunError, atomic_write_text, latest_run
-from symgait.walking import gait_from_formulas
+from symgait.walking import GaitSpec, gait_from_formulas
 
 from ._runner import RunState, load_run
 
@@ -159,7 +158,7 @@ def finish_run(state: RunState, *, timeout: float = 2.0) -> list[Path]:
     if records:
         paths.append(plot_history(records, state.run_dir / "fitness.png"))
     if len(state.engine.hall_of_fame):
-        from symgait.gait import FormulaController
+        from symgait.walking import FormulaController
         from symgait.sim import run_episode
 
         spec, name = gait_from_run(state.run_dir, rank=1)
@@ -178,7 +177,7 @@ def gait_from_genome_data(data, *, name: str = "genome") -> GaitSpec:
     from symgait.serialize import FormatError
     from symgait.walking import TASKS, WalkTask
 
-    from symgait.gait import INPUT_SYMBOLS
+    from symgait.walking import INPUT_SYMBOLS
 
     if not isinstance(data, dict):
         raise FormatError("genome: expected a JSON object")

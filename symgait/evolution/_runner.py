@@ -95,7 +95,7 @@ class RunState:
 
 
 def _baseline_genome(settings: EvolveSettings) -> dict:
-    from symgait.cpg import hand_tuned_spec
+    from symgait.walking import hand_tuned_spec
 
     return genome_from_gait(settings.task, hand_tuned_spec(settings.seed_gait))
 

@@ -53,7 +53,7 @@ class EvolveSettings:
                 raise SettingsError(f"--screen: {exc}") from None
         if self.timeout is not None and not (self.timeout > 0 and math.isfinite(self.timeout)):
             raise SettingsError(f"timeout must be a positive number of seconds, got {self.timeout!r}")
-        from symgait.cpg import HAND_TUNED, hand_tuned_spec
+        from symgait.walking import HAND_TUNED, hand_tuned_spec
 
         if self.seed_gait not in HAND_TUNED:
             raise SettingsError(f"--seed-gait must be one of {', '.join(HAND_TUNED)}, got {self.seed_gait!r}")
@@ -199,7 +199,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     if seed_gait is not None:
         seed_with_baseline = True
     seed_gait = seed_gait or "baseline"
-    from symgait.cpg import HAND_TUNED, hand_tuned_spec
+    from symgait.walking import HAND_TUNED, hand_tuned_spec
 
     if seed_with_baseline and seed_gait in HAND_TUNED:  # an unknown name is EvolveSettings' error
         # The seeded CPG must run as hand-tuned: its crouch and lean become the task's posture.

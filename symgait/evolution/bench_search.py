@@ -32,13 +32,11 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from symgait.cpg import BASELINE, CPGParams, baseline_spec
 from symgait.evaluation import EvalFailure, make_evaluator
-from symgait.gait import GaitSpec
 from symgait.gp import FAILED, GPEngine, Score, evolve
 from symgait.gp._tuning import ConstantTuner
-from symgait.rates import WALKING_VELOCITY
-from symgait.walking import gait_from_formulas, genome_from_gait, make_task
+from symgait.walking import (BASELINE, WALKING_VELOCITY, CPGParams, GaitSpec, baseline_spec, gait_from_formulas,
+                             genome_from_gait, make_task)
 
 from ._fitness import evaluate_gait
 from ._screening import ScreenedMap

@@ -13,8 +13,8 @@ import math
 
 import sympy
 
-from symgait.gait import INPUT_SYMBOLS
 from symgait.operators import OPERATORS, operator_of
+from symgait.walking import INPUT_SYMBOLS
 
 from ._errors import ExportError
 

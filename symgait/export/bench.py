@@ -17,11 +17,11 @@ from pathlib import Path
 
 import sympy
 
-from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
 from symgait.operators import GP_FUNCTIONS
 from symgait.robot import LEG_DOFS
 from symgait.serialize import expr_to_tree
 from symgait.sim import neutral_observation
+from symgait.walking import INPUT_SYMBOLS, FormulaController, GaitSpec
 
 from ._codegen import _render, export_gait, generator_label
 from ._errors import CompileError, ExportError

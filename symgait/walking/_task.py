@@ -33,12 +33,13 @@ from typing import Mapping, Sequence
 
 import sympy
 
-from symgait.gait import INPUT_SYMBOLS, GaitSpec
+from symgait.walking._gait import INPUT_SYMBOLS, GaitSpec
 from symgait.robot import LEG_DOFS
 from symgait.sensors import FEEDBACK_INPUTS
 
 __all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA",
-           "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "gait_from_formulas", "genome_from_gait"]
+           "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "FALL_PENALTY", "CURRENT_SIM_MODEL",
+           "LEGACY_SIM_MODEL", "SIM_MODEL_NAMES", "gait_from_formulas", "genome_from_gait"]
 
 INVALID_SCORE = -5.0
 # The simulation models by name, as symgait.sim.SIM_MODELS has them (written out: the GP side of the

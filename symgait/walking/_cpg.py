@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, replace
 
 import sympy
 
-from symgait.gait import INPUT_SYMBOLS, FormulaController, GaitSpec
+from symgait.walking._gait import INPUT_SYMBOLS, FormulaController, GaitSpec
 from symgait.operators import bell
 from symgait.sensors import FEEDBACK_INPUTS
 

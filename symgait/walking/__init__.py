@@ -1,0 +1,33 @@
+"""Walking: what a gait is, where it is scored, the hand-tuned gaits, and when it walks (no DART here).
+
+* ``_gait``: the semantics every controller shares (phases, ramp, mirror rule), ``GaitSpec`` and the
+  lambdified ``FormulaController``;
+* ``_task``: walking tasks and scoring (``WalkTask``: conditions, episodes and seeds, the episode
+  score, the fitness) and the map between a genome and its gait;
+* ``_cpg``: the hand-tuned CPGs every evolved gait is compared with;
+* ``_rates``: claims as rates, the walking criterion and Wilson intervals.
+
+The simulation is imported only inside the functions that run episodes.
+"""
+
+from symgait.walking._cpg import (BASELINE, HAND_TUNED, PITCH_FEEDBACK_GAIN, SHORT_STEP, VELOCITY_SERVO_BASELINE,
+                                  VELOCITY_SERVO_SHORT_STEP, CPGParams, baseline_controller, baseline_spec,
+                                  hand_tuned_spec, pitch_feedback_spec, short_step_spec, velocity_servo_spec)
+from symgait.walking._gait import (INPUT_SYMBOLS, LATERAL_DOFS, FormulaController, GaitSpec, mirror_factor, phases,
+                                   ramp, side_input_table)
+from symgait.walking._rates import WALKING_VELOCITY, WALKS_RATE, EpisodeRate, run_rate, walked, wilson_interval
+from symgait.walking._task import (AGGREGATES, CURRENT_SIM_MODEL, DEFAULT_EVOLVED_DOFS, DEFAULT_POSTURE, FALL_PENALTY,
+                                   FITNESS_FORMULA, INVALID_SCORE, LEGACY_SIM_MODEL, SIM_MODEL_NAMES, TASKS, WalkTask,
+                                   episode_score, gait_from_formulas, genome_from_gait, make_task, task_fitness)
+
+__all__ = [
+    "GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor", "ramp", "phases",
+    "side_input_table",
+    "WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA",
+    "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "FALL_PENALTY", "CURRENT_SIM_MODEL",
+    "LEGACY_SIM_MODEL", "SIM_MODEL_NAMES", "gait_from_formulas", "genome_from_gait",
+    "CPGParams", "BASELINE", "SHORT_STEP", "VELOCITY_SERVO_BASELINE", "VELOCITY_SERVO_SHORT_STEP",
+    "PITCH_FEEDBACK_GAIN", "baseline_spec", "baseline_controller", "short_step_spec", "pitch_feedback_spec",
+    "HAND_TUNED", "hand_tuned_spec", "velocity_servo_spec",
+    "WALKING_VELOCITY", "WALKS_RATE", "walked", "wilson_interval", "EpisodeRate", "run_rate",
+]
