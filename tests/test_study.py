@@ -47,7 +47,7 @@ def _rows(walked: dict[float, bool]) -> pd.DataFrame:
 
 
 def test_the_walkable_range_is_the_run_of_walked_slopes_around_level_ground():
-    from symgait.study import _walkable_range
+    from symgait.study._experiments import _walkable_range
 
     assert _walkable_range(_rows({-4: True, -2: False, 0: True, 2: True, 4: False, 6: True})) == (0, 2)
     assert _walkable_range(_rows({-2: False, 0: False, 2: True, 4: True})) == (2, 4)
@@ -55,7 +55,7 @@ def test_the_walkable_range_is_the_run_of_walked_slopes_around_level_ground():
 
 
 def test_the_sweep_follows_a_walked_end_up_to_the_limit():
-    from symgait.study import _beyond_ends
+    from symgait.study._experiments import _beyond_ends
 
     assert _beyond_ends(_rows({-2: True, 0: True, 2: True}), 2.0, limit=20) == [4.0, -4.0]
     assert _beyond_ends(_rows({-2: False, 0: True, 2: True}), 2.0, limit=20) == [4.0]
@@ -66,7 +66,7 @@ def test_the_sweep_follows_a_walked_end_up_to_the_limit():
 def test_the_slope_sweep_extends_past_an_end_the_cpg_walks(tmp_path):
     # Real episodes: the sweep goes on past every end the CPG walks and refines every boundary between a
     # walked and a fallen slope, whichever slopes this CPG walks on this model.
-    from symgait.study import _walked
+    from symgait.study._experiments import _walked
 
     config = StudyConfig(results_dir=tmp_path, seeds=1, slope_seeds=1, population=4, generations=1,
                          episode=1.5, evaluation=8.0, workers=1)
@@ -87,7 +87,7 @@ def test_the_slope_sweep_extends_past_an_end_the_cpg_walks(tmp_path):
 
 
 def test_the_widest_feedback_range_is_chosen_for_export(tmp_path):
-    from symgait.study import _widest_feedback_range
+    from symgait.study._experiments import _widest_feedback_range
 
     config = StudyConfig(results_dir=tmp_path)
     assert _widest_feedback_range(config) is None  # no sweep yet

@@ -6,7 +6,7 @@ reused (or resumed from their checkpoint) when they already exist, so an interru
 where it stopped and a finished one re-renders its tables without evolving again.
 
 Controllers: ``baseline`` and the other hand-tuned gaits of ``symgait.cpg.HAND_TUNED``, and ``<kind>-s<k>``,
-the best of the study evolution of that kind and seed k (``symgait.variants``: flat ground without and
+the best of the study evolution of that kind and seed k (``symgait.study._variants``: flat ground without and
 with feedback, slope tasks, and the matched open-loop / feedback pairs with budgets of their own).
 """
 
@@ -22,12 +22,11 @@ from symgait.evolution import gait_from_run, load_run, markdown_table, resume_ru
 from symgait.report import plain
 from symgait.runs import CHECKPOINT_FILE, RESULTS_CSV, atomic_write_text, is_run_dir
 from symgait.serialize import gait_from_dict, gait_to_dict
-from symgait.variants import ALL_KINDS, KINDS, SLOPE_TASK_KINDS, StudyConfig, Variant, kind_of, variant_settings
+from symgait.study._variants import ALL_KINDS, KINDS, SLOPE_TASK_KINDS, StudyConfig, Variant, kind_of, variant_settings
 from symgait.walking import FormulaController, GaitSpec, walked
 
-__all__ = ["StudyConfig", "EXPERIMENTS", "KINDS", "Variant", "variant_settings", "run_flat", "run_slopes",
-           "run_slope_evolution", "run_course",
-           "run_functional", "run_export", "study_controllers", "episode_row", "SLOPES"]
+__all__ = ["EXPERIMENTS", "run_flat", "run_slopes", "run_slope_evolution", "run_course", "run_functional", "run_export",
+           "run_rates", "study_controllers", "episode_row", "SLOPES"]
 
 SLOPES = tuple(float(s) for s in range(-10, 11, 2))
 
@@ -409,7 +408,7 @@ def run_export(config: StudyConfig, progress=None, *, generated: Path | None = N
 
 
 def run_rates(config: StudyConfig, progress=None) -> list[Path]:
-    from symgait.study_rates import run_rates as rates
+    from symgait.study._claims import run_rates as rates
 
     return rates(config, progress, episodes=config.rate_episodes, write=_write)
 
