@@ -1,6 +1,6 @@
 """Turn what a user names on the command line into a controller or a gait.
 
-Names: ``baseline`` (the hand-tuned CPG) and the other hand-tuned gaits of ``symgait.cpg.HAND_TUNED``
+Names: ``baseline`` (the hand-tuned CPG) and the other hand-tuned gaits of ``symgait.walking.HAND_TUNED``
 (``cpg-short``, ``cpg-short-fb``), a ``gait.json`` or genome file, an exported controller
 (``.py`` or ``.c``), ``best`` (the top of the latest run's hall of fame) or a run directory.
 """

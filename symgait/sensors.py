@@ -71,7 +71,7 @@ FEEDBACK_SOURCES: dict[str, tuple[str, str, float]] = {
 FEEDBACK_INPUTS: tuple[str, ...] = tuple(FEEDBACK_SOURCES)
 
 # A typical magnitude of each feedback input while walking: the 99th percentile of |input| over 30 s
-# episodes of the velocity-servo model's short-step CPG (symgait.cpg.VELOCITY_SERVO_SHORT_STEP, on that
+# episodes of the velocity-servo model's short-step CPG (symgait.walking.VELOCITY_SERVO_SHORT_STEP, on that
 # model: the runs that read scaled inputs were made on it) on -14, 0 and +10 degrees, the largest of
 # the three, to one significant digit. A task with scaled inputs (WalkTask.input_scales) lets a genome
 # read input / scale, so that the GP's constants in [-1, 1] span useful gains for every input alike

@@ -209,8 +209,7 @@ int main(void)
 
 
 def test_two_exports_link_into_one_c_program(tmp_path):
-    from symgait.walking import hand_tuned_spec
-    from symgait.walking import FormulaController
+    from symgait.walking import FormulaController, hand_tuned_spec
     from symgait.sim import neutral_observation
 
     left = _export_c(tmp_path, "baseline", tmp_path / "a", "--name", "left_cpg")

@@ -111,13 +111,12 @@ def test_the_hand_tuned_gaits_are_named_and_only_the_fb_one_reads_sensors():
 
 @pytest.mark.parametrize("gain, walks", [(0.0, False), (1.0, True)])
 def test_pitch_feedback_walked_a_downhill_slope_the_open_loop_gait_fell_on_under_the_old_model(gain, walks):
-    # The measured claim behind the feedback reference (symgait.cpg.PITCH_FEEDBACK_GAIN), on the
+    # The measured claim behind the feedback reference (symgait.walking.PITCH_FEEDBACK_GAIN), on the
     # velocity-servo model it was made on: on -16 degrees the short-step CPG fell within seconds, and
     # hip-pitch feedback on torso pitch kept it walking.
     from dataclasses import replace
 
-    from symgait.walking import VELOCITY_SERVO_SHORT_STEP, short_step_spec
-    from symgait.walking import INPUT_SYMBOLS, FormulaController
+    from symgait.walking import INPUT_SYMBOLS, VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec
     from symgait.sensors import FEEDBACK_INPUTS
 
     spec = short_step_spec(params=VELOCITY_SERVO_SHORT_STEP)

@@ -172,11 +172,9 @@ def test_dask_local_cluster_gives_the_same_run(tiny_run, tmp_path, runs_env):
 def test_a_seed_gait_starts_the_population_and_is_saved_with_the_run(tmp_path):
     import numpy as np
 
-    from symgait.walking import hand_tuned_spec
     from symgait.evolution._runner import _baseline_genome
-    from symgait.walking import INPUT_SYMBOLS
     from symgait.gp import GPEngine
-    from symgait.walking import gait_from_formulas
+    from symgait.walking import INPUT_SYMBOLS, gait_from_formulas, hand_tuned_spec
 
     settings = settings_from_preset("quick", population=4, generations=1, duration=1.0, seed_gait="cpg-short")
     assert settings.seed_with_baseline and settings.seed_gait == "cpg-short"
@@ -207,11 +205,9 @@ def test_old_run_files_without_a_seed_gait_read_as_the_baseline():
 def test_a_feedback_seed_in_scaled_inputs_is_the_hand_tuned_gait():
     import numpy as np
 
-    from symgait.walking import hand_tuned_spec
     from symgait.evolution._runner import _baseline_genome
-    from symgait.walking import FormulaController
     from symgait.sensors import N_SENSORS
-    from symgait.walking import gait_from_formulas
+    from symgait.walking import FormulaController, gait_from_formulas, hand_tuned_spec
 
     settings = settings_from_preset("slope", population=4, generations=1, feedback=True, seed_gait="cpg-short-fb",
                                     scaled_inputs=True, variation={"insertion": 0.2})

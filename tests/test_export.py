@@ -132,7 +132,7 @@ def test_bad_arguments_say_the_fix(tmp_path):
     assert slug("baseline CPG") == "baseline-cpg" and name_from_label(slug("baseline CPG")) == "baseline_cpg"
     assert slug("quick-seed0-20261215-112233_rank1") == "quick-seed0-20261215-112233_rank1"
     assert slug(" / ") == "gait" and name_from_label("int") == "gait_int"
-    with pytest.raises(ExportError, match="expected a symgait.gait.GaitSpec"):
+    with pytest.raises(ExportError, match="expected a symgait.walking.GaitSpec"):
         export_gait({"knee": PHI}, lang="python", out_dir=tmp_path)
     with pytest.raises(ExportError, match="expected a generated controller ending in .py or .c"):
         load_controller(tmp_path / "gait.json")

@@ -162,8 +162,7 @@ def test_the_input_scales_follow_their_stated_rule():
     # short-step CPG on -14, 0 and +10 degrees, on that model, to one significant digit
     import numpy as np
 
-    from symgait.walking import VELOCITY_SERVO_SHORT_STEP, short_step_spec
-    from symgait.walking import FormulaController
+    from symgait.walking import VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec
     from symgait.sensors import FEEDBACK_SCALES, FEEDBACK_SOURCES
     from symgait.sim import WorldConfig, run_episode
 

@@ -3,7 +3,7 @@
     python results/fidelity/validate.py [--candidate KEY=VALUE ...] [--base KEY=VALUE ...]
                                         [--seeds K] [--duration S] [--workers N] [--out DIR]
 
-Every gait of the study's validation set (the hand-tuned gaits of ``symgait.cpg.HAND_TUNED`` and the
+Every gait of the study's validation set (the hand-tuned gaits of ``symgait.walking.HAND_TUNED`` and the
 headline evolved gaits in results/runs) runs on every slope of its sweep in results/slopes/slopes.csv
 and on the course, once in the reference world ``WorldConfig(**base, fidelity="reference")`` and once
 in the candidate ``WorldConfig(**base, **candidate)`` (default candidate: ``fidelity=fast``), with the

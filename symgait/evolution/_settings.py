@@ -33,7 +33,7 @@ class EvolveSettings:
     seed: int
     seed_with_baseline: bool = False
     timeout: float | None = None  # s per evaluation; None: 30 s + 10x the simulated time
-    seed_gait: str = "baseline"   # the hand-tuned gait (symgait.cpg.HAND_TUNED) seeded when seed_with_baseline
+    seed_gait: str = "baseline"   # the hand-tuned gait (symgait.walking.HAND_TUNED) seeded when seed_with_baseline
     budget: float | None = None   # episodes of the task's length (symgait.evolution._screening); None: no limit
     screen: ScreenConfig | None = None  # multi-fidelity screen before the full evaluation; None: off
     tuning: TuningConfig | None = None  # CMA-ES constant tuning (memetic GP); None: off

@@ -1,6 +1,6 @@
 """``symgait bench search``: search methods compared at one episode budget.
 
-Methods (each from scratch and seeded with the hand-tuned CPG, ``symgait.cpg.BASELINE``):
+Methods (each from scratch and seeded with the hand-tuned CPG, ``symgait.walking.BASELINE``):
 
 * ``gp``: this engine, with the motion grammar (where the GP has it), CMA-ES constant tuning and
   the multi-fidelity screen;

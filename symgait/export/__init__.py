@@ -3,7 +3,7 @@
 ``export_gait`` writes a GaitSpec as a Python module (``math`` only) or a C99 ``.h``/``.c`` pair with
 a demo ``main.c``; ``load_controller`` runs such a file again (Python by import, C compiled to a
 shared library and called through ctypes). The generated code computes bit for bit what
-``symgait.gait.FormulaController`` computes; ``tests/test_export_equivalence.py`` is the proof. It also
+``symgait.walking.FormulaController`` computes; ``tests/test_export_equivalence.py`` is the proof. It also
 reports, per step, the faults it repaired silently before (``STATUS_FLAGS``: a NaN sensor read as 0,
 a failed formula, a clamped target), and has a ``reset``.
 """

@@ -2,7 +2,7 @@
 
 The formulas print through the table-driven printers (``_python_printer``, ``_c_printer``); the file
 skeletons are Jinja2 templates in ``templates/`` rendered from one context built here, so the Python
-and the C carry the same constants, mapping and semantics (``symgait.gait``). Output is deterministic:
+and the C carry the same constants, mapping and semantics (``symgait.walking``). Output is deterministic:
 the same spec gives byte-identical files.
 """
 
@@ -86,7 +86,7 @@ def _sensor_unit(name: str) -> str:
 
 def _check_spec(spec) -> GaitSpec:
     if not isinstance(spec, GaitSpec):
-        raise ExportError(f"expected a symgait.gait.GaitSpec, got {type(spec).__name__}; build one or load "
+        raise ExportError(f"expected a symgait.walking.GaitSpec, got {type(spec).__name__}; build one or load "
                           "it with symgait.serialize.gait_from_dict")
     return spec
 

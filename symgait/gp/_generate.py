@@ -59,7 +59,7 @@ class Primitives:
         self.ops = [op for op, _ in drawn]
         weights = np.array([w for _, w in drawn])
         self._cum = np.cumsum(weights / weights.sum()) if drawn else np.array([])
-        # Same assumptions as symgait.gait.INPUT_SYMBOLS, so symbols compare equal across modules.
+        # Same assumptions as symgait.walking.INPUT_SYMBOLS, so symbols compare equal across modules.
         self.variables = [sympy.Symbol(n, real=True) for n in pset.variables]
         self.feedback = [sympy.Symbol(n, real=True) for n in pset.feedback_variables] if pset.feedback else []
 

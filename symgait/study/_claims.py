@@ -1,8 +1,8 @@
 """The study's claims as rates: each headline controller on flat ground, the slope sweep and the course,
 over N randomised 30 s episodes of the MX-28 model, beside what one deterministic episode of the old
-velocity-servo model said (with that model's hand-tuned CPG, ``symgait.cpg.VELOCITY_SERVO_BASELINE``).
+velocity-servo model said (with that model's hand-tuned CPG, ``symgait.walking.VELOCITY_SERVO_BASELINE``).
 
-A controller walks a condition when at least 80 % of its episodes walk (``symgait.rates``); every
+A controller walks a condition when at least 80 % of its episodes walk (``symgait.walking.walked``); every
 rate has its 95 % Wilson interval. ``symgait study rates`` writes results/rates/{rates,walkable}.{csv,md}.
 """
 

@@ -5,7 +5,7 @@ made them into ``results/<experiment>/``; the evolution runs it needs live in ``
 reused (or resumed from their checkpoint) when they already exist, so an interrupted study continues
 where it stopped and a finished one re-renders its tables without evolving again.
 
-Controllers: ``baseline`` and the other hand-tuned gaits of ``symgait.cpg.HAND_TUNED``, and ``<kind>-s<k>``,
+Controllers: ``baseline`` and the other hand-tuned gaits of ``symgait.walking.HAND_TUNED``, and ``<kind>-s<k>``,
 the best of the study evolution of that kind and seed k (``symgait.study._variants``: flat ground without and
 with feedback, slope tasks, and the matched open-loop / feedback pairs with budgets of their own).
 """
@@ -165,7 +165,7 @@ def run_flat(config: StudyConfig, progress=None) -> list[Path]:
 
 
 def _walked(row) -> bool:
-    """A table row's episode walked (``symgait.rates.walked``: no fall, valid, >= WALKING_VELOCITY)."""
+    """A table row's episode walked (``symgait.walking.walked``: no fall, valid, >= WALKING_VELOCITY)."""
     return walked(row)
 
 

@@ -60,7 +60,7 @@ class Variant:
     seeds: int | None = None        # at most this many seeds, whatever the StudyConfig asks
     fall_penalty: float | None = None         # None: the preset's (see symgait.walking)
     early_fall_penalty: float | None = None
-    seed_gait: str = "baseline"               # the hand-tuned gait seeded (symgait.cpg.HAND_TUNED)
+    seed_gait: str = "baseline"               # the hand-tuned gait seeded (symgait.walking.HAND_TUNED)
     aggregate: str | None = None              # None: the mean over the slopes (see symgait.walking)
     scaled_inputs: bool = False               # sensory leaves read input / typical magnitude
     variation: tuple[tuple[str, float], ...] = ()  # operator weights replacing the preset's

@@ -1,13 +1,13 @@
 """The hand-tuned CPG: the baseline every evolved gait is compared with.
 
-One phase oscillator per leg (the right leg half a stride behind the left, ``symgait.gait.phases``)
+One phase oscillator per leg (the right leg half a stride behind the left, ``symgait.walking.phases``)
 drives the leg DOFs through sums of motion primitives, written as a ``GaitSpec`` so that it runs,
 exports and serializes exactly like an evolved gait:
 
 * posture: a crouch of depth a (hip pitch -a - lean, knee 2a, ankle pitch -a) that keeps the soles
   flat and lowers the hip, plus a small forward lean of the torso;
 * balance (rhythmic): hip roll ``A_b sin(phi)`` and ankle roll ``-A_b sin(phi)`` shift the body over the
-  stance foot once per stride (the mirror rule of gait.py makes both legs sway the same way);
+  stance foot once per stride (the mirror rule of _gait.py makes both legs sway the same way);
 * flexion (discrete): ``f = A_f bell(phi - mu)`` on the knee, with half of it taken off hip and ankle
   pitch, lifts the swing foot while keeping the sole parallel to the ground;
 * compass (rhythmic): ``c = A_c sin(phi + psi)`` on hip pitch and minus it on ankle pitch swings the leg

@@ -69,7 +69,7 @@ Status: after each step, ``controller.status`` holds the faults the step repaire
 and ``controller.status_since_reset`` the OR over every step since the last ``reset()``. The step
 still returns every target, so a caller may ignore the status or, e.g., stop on a failed formula.
 
-Semantics (symgait.gait): phases phi_l = 2*pi*fmod(t/T, 1), phi_r = 2*pi*fmod(t/T + 1/2, 1) (legs
+Semantics (symgait.walking): phases phi_l = 2*pi*fmod(t/T, 1), phi_r = 2*pi*fmod(t/T + 1/2, 1) (legs
 in anti-phase); ramp s(t) = 0 before STAND_TIME, then 1/2 - 1/2*cos(pi*min(1, (t - STAND_TIME)/RAMP_TIME));
 once s > 0, the anatomical angle of a leg DOF is posture + s*formula(phi, inputs of that leg), where
 the right leg reads the mirrored inputs and its lateral DOFs (hip yaw and roll, ankle roll) are

@@ -7,7 +7,7 @@
  * The -f flags keep a*b + c from fusing and libm calls on constants from being folded at compile
  * time, so the targets match the Python module bit for bit (without them: within a few ulp).
  *
- * Semantics (symgait.gait): phases phi_l = 2 pi fmod(t/T, 1), phi_r = 2 pi fmod(t/T + 1/2, 1); ramp
+ * Semantics (symgait.walking): phases phi_l = 2 pi fmod(t/T, 1), phi_r = 2 pi fmod(t/T + 1/2, 1); ramp
  * s(t) = 0 before STAND_TIME, then 1/2 - 1/2 cos(pi min(1, (t - STAND_TIME)/RAMP_TIME)); once s > 0,
  * the anatomical angle of a leg DOF is posture + s * formula(phi, inputs of that leg), where the right
  * leg reads the mirrored inputs and its lateral DOFs (hip yaw and roll, ankle roll) are negated; a
