@@ -71,6 +71,8 @@ class EpisodeResult:
         time each foot is in stance (1.0 standing still).
     clamped_fraction: fraction of control ticks where at least one target was clamped to a limit.
     seed: the seed the episode's world and sensor noise were drawn from.
+    stopped: None, or why the run's ``stop`` rule ended the episode early (``fall_time`` is then None
+        and ``duration`` says when; a task scores it as it decides, see ``symgait.walking``).
     saturated_fraction: fraction of physics steps with some servo at full duty.
     envelope_fraction: fraction of physics steps with some joint driving harder than its servo's
         torque-speed line ``stall (1 - |omega| / omega_0)`` allows (0 by construction with the MX-28
@@ -98,6 +100,7 @@ class EpisodeResult:
     step_count: int
     clamped_fraction: float
     seed: int = 0
+    stopped: str | None = None
     saturated_fraction: float = 0.0
     envelope_fraction: float = 0.0
     peak_power: float = 0.0
@@ -183,17 +186,22 @@ class Simulation:
         return self.physics.terrain
 
     def run(self, controller, duration: float = 10.0, *, record: bool = True, settle_time: float = 0.5,
-            seed: int = 0, step_hook=None) -> EpisodeResult:
+            seed: int = 0, step_hook=None, stop=None) -> EpisodeResult:
         """Run one episode of ``duration`` s in the world drawn from ``seed``; see the module docstring.
 
         step_hook: None, or a function of ``world.step`` returning the callable to step with (the
         benchmark times the bare physics step through it).
+        stop: None, or a task's termination rule ``stop(t, observation) -> reason or None``, asked at
+            every control tick the robot is up (after the fall check); a reason ends the episode there.
         """
         _check_controller(controller)
         _check_args(duration, settle_time)
         _check_seed(seed)
+        if stop is not None and not callable(stop):
+            raise ConfigError(f"stop must be None or a callable stop(t, observation) -> reason, got {stop!r}")
         self._physics = Physics(self.config, seed)
-        return _Episode(self._physics, controller, float(duration), float(settle_time), record, step_hook).run()
+        return _Episode(self._physics, controller, float(duration), float(settle_time), record, step_hook,
+                        stop).run()
 
 
 def _check_seed(seed) -> None:
@@ -202,7 +210,7 @@ def _check_seed(seed) -> None:
 
 
 def run_episode(controller, config: WorldConfig | None = None, duration: float = 10.0, *,
-                record: bool = True, settle_time: float = 0.5, seed: int = 0) -> EpisodeResult:
+                record: bool = True, settle_time: float = 0.5, seed: int = 0, stop=None) -> EpisodeResult:
     """Run ``controller`` for ``duration`` s in a fresh world built from ``config`` and drawn from ``seed``.
 
     settle_time: the initial stand (s) excluded from the velocity and gait-event measures (GaitSpec's
@@ -211,13 +219,15 @@ def run_episode(controller, config: WorldConfig | None = None, duration: float =
     _check_controller(controller)
     _check_args(duration, settle_time)
     _check_seed(seed)
-    return Simulation(config).run(controller, duration, record=record, settle_time=settle_time, seed=seed)
+    return Simulation(config).run(controller, duration, record=record, settle_time=settle_time, seed=seed,
+                                  stop=stop)
 
 
 class _Episode:
     def __init__(self, physics: Physics, controller, duration: float, settle_time: float, record: bool,
-                 step_hook=None):
+                 step_hook=None, stop=None):
         self.physics, self.controller = physics, controller
+        self.stop = stop
         self.duration, self.settle_time, self.record = duration, settle_time, record
         self.step_hook = step_hook
         config = physics.config
@@ -269,6 +279,7 @@ class _Episode:
         duty_log = np.zeros((steps_per_control, n_dofs))
         work, saturated, outside, peak_power = 0.0, 0, 0, 0.0
         fell, fall_time, clamped = False, None, 0
+        stop, stopped = self.stop, None
         x_min, x_max = terrain.xs[0] + 0.5, terrain.xs[-1] - 0.5
         controller = self.controller
         targets = start
@@ -307,6 +318,10 @@ class _Episode:
                 break
             if tick == self.n_ticks:
                 break
+            if stop is not None:
+                stopped = stop(t, obs)
+                if stopped is not None:
+                    break
             try:
                 raw = controller.step(t, obs.copy())
             except Exception as exc:  # noqa: BLE001 - a controller fault is a result, not a crash
@@ -359,7 +374,7 @@ class _Episode:
         result = self._result(t_log[:n], obs_log[:n], target_log[:n], extra_log[:n], fell, fall_time,
                               invalid, duration, work, clamped, ticks_done, yaw_start, sensors.yaw,
                               model.mass)
-        return _replace(result, seed=physics.seed, saturated_fraction=saturated / n_steps,
+        return _replace(result, seed=physics.seed, stopped=stopped, saturated_fraction=saturated / n_steps,
                         envelope_fraction=outside / n_steps, peak_power=peak_power)
 
     @staticmethod
