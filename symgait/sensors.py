@@ -17,17 +17,15 @@ An observation is a flat float vector in ``SENSOR_NAMES`` order (the generated C
 * ``clear_l``, ``clear_r``: lowest point of each sole above the ground beneath it (m).
 * ``q_<joint>``: measured joint angles (rad), in ``JOINT_NAMES`` order.
 
-Per-leg feedback inputs (GP sensory leaves) are written for the left leg; the right leg reads the
-mirror image (lateral quantities negated, own and other foot swapped), so one formula serves both
-legs of a symmetric gait.
+What a gait formula reads of it (the per-leg feedback inputs, mirrored for the right leg) is gait
+semantics: ``symgait.walking.FEEDBACK_SOURCES``.
 """
 
 from __future__ import annotations
 
 from symgait.robot import JOINT_NAMES
 
-__all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index", "FEEDBACK_INPUTS", "FEEDBACK_SOURCES",
-           "FEEDBACK_SCALES", "PHASE"]
+__all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index"]
 
 _CORNERS = ("fl", "fr", "rl", "rr")
 
@@ -52,31 +50,3 @@ def sensor_index(name: str) -> int:
         return _INDEX[name]
     except KeyError:
         raise ValueError(f"unknown sensor {name!r}; sensors are {', '.join(SENSOR_NAMES)}") from None
-
-
-# The oscillator phase symbol (rad, in [0, 2*pi)), the one non-sensory input of every formula.
-PHASE = "phi"
-
-# Feedback input -> (sensor read by the left leg, sensor read by the right leg, sign for the right leg).
-FEEDBACK_SOURCES: dict[str, tuple[str, str, float]] = {
-    "roll": ("roll", "roll", -1.0),
-    "pitch": ("pitch", "pitch", 1.0),
-    "droll": ("gyro_x", "gyro_x", -1.0),
-    "dpitch": ("gyro_y", "gyro_y", 1.0),
-    "load": ("load_l", "load_r", 1.0),
-    "load_other": ("load_r", "load_l", 1.0),
-    "cop_x": ("cop_x", "cop_x", 1.0),
-    "cop_y": ("cop_y", "cop_y", -1.0),
-}
-FEEDBACK_INPUTS: tuple[str, ...] = tuple(FEEDBACK_SOURCES)
-
-# A typical magnitude of each feedback input while walking: the 99th percentile of |input| over 30 s
-# episodes of the velocity-servo model's short-step CPG (symgait.walking.VELOCITY_SERVO_SHORT_STEP, on that
-# model: the runs that read scaled inputs were made on it) on -14, 0 and +10 degrees, the largest of
-# the three, to one significant digit. A task with scaled inputs (WalkTask.input_scales) lets a genome
-# read input / scale, so that the GP's constants in [-1, 1] span useful gains for every input alike
-# (torso pitch reaches 0.29 rad on -14 degrees, the centre of pressure 0.1 m, the foot load twice the weight).
-FEEDBACK_SCALES: dict[str, float] = {
-    "roll": 0.06, "pitch": 0.3, "droll": 0.3, "dpitch": 0.1,
-    "load": 2.0, "load_other": 2.0, "cop_x": 0.1, "cop_y": 0.09,
-}

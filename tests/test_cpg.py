@@ -116,8 +116,7 @@ def test_pitch_feedback_walked_a_downhill_slope_the_open_loop_gait_fell_on_under
     # hip-pitch feedback on torso pitch kept it walking.
     from dataclasses import replace
 
-    from symgait.walking import INPUT_SYMBOLS, VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec
-    from symgait.sensors import FEEDBACK_INPUTS
+    from symgait.walking import FEEDBACK_INPUTS, INPUT_SYMBOLS, VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec
 
     spec = short_step_spec(params=VELOCITY_SERVO_SHORT_STEP)
     pitch = INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("pitch")]

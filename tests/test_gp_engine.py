@@ -13,8 +13,11 @@ from symgait.gp import (FAILED, GAIT_SLOTS, FitnessCache, Genome, GPConfig, GPEn
                         TransientScore, evolve, parse_score)
 from symgait.gp.bench import bench_gp_synthetic, engine_share, hash_fitness, history_records
 from symgait.serialize import FormatError
+from symgait.walking import FEEDBACK_INPUTS, PHASE
 
-CONFIG = GPConfig(primitives=PrimitiveSet.gait(feedback=True), population_size=30, elite=2)
+GAIT = {"phase": PHASE, "inputs": FEEDBACK_INPUTS}  # the walking task's terminal names (PrimitiveSet.gait)
+
+CONFIG = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=True), population_size=30, elite=2)
 
 
 def _reproducible(result_or_engine):
@@ -116,11 +119,11 @@ def test_seeding_with_hand_tuned_formulas():
     engine = GPEngine(config=CONFIG, seed=0, initial=[seed])
     assert engine.population[0] == Genome.from_formulas(seed, GAIT_SLOTS)
     assert engine.population[0]["knee"] == spec.formula("knee")
-    no_feedback = GPConfig(primitives=PrimitiveSet.gait(feedback=False), population_size=10)
+    no_feedback = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=False), population_size=10)
     roll = sympy.Symbol("roll", real=True)
     with pytest.raises(ValueError, match="roll"):
         GPEngine(config=no_feedback, seed=0, initial=[{"knee": roll}])
-    tight = GPConfig(primitives=PrimitiveSet.gait(), population_size=10, max_size=3, init_depth=(1, 1))
+    tight = GPConfig(primitives=PrimitiveSet.gait(**GAIT), population_size=10, max_size=3, init_depth=(1, 1))
     with pytest.raises(ValueError, match="max_size"):
         GPEngine(config=tight, seed=0, initial=[seed])
 
@@ -156,9 +159,10 @@ def test_engine_share_is_the_engine_time_over_the_wall_time_of_a_history(tmp_pat
 
 
 def test_the_synthetic_worst_case_keeps_its_own_name_and_grows_to_the_limits():
-    report = bench_gp_synthetic(population=20, generations=3)
+    report = bench_gp_synthetic(population=20, generations=3,
+                                primitives=PrimitiveSet.gait(**GAIT, feedback=True))
     assert all(key.startswith("synthetic_") for key in report), report
-    start = GPEngine(config=GPConfig(primitives=PrimitiveSet.gait(feedback=True), population_size=20),
+    start = GPEngine(config=GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=True), population_size=20),
                      seed=0)
     first = sum(g.complexity for g in start.population) / 20
     assert report["synthetic_mean_size_last_generation"] > first  # bloat_fitness rewards size

@@ -7,8 +7,11 @@ import pytest
 from symgait.gp import GPConfig, GPEngine, Genome, PrimitiveSet, evolve, population_from_dict
 from symgait.gp.bench import hash_fitness
 from symgait.serialize import FormatError
+from symgait.walking import FEEDBACK_INPUTS, PHASE
 
-CONFIG = GPConfig(primitives=PrimitiveSet.gait(feedback=True), population_size=12)
+GAIT = {"phase": PHASE, "inputs": FEEDBACK_INPUTS}  # the walking task's terminal names (PrimitiveSet.gait)
+
+CONFIG = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=True), population_size=12)
 SYMBOLS = CONFIG.primitives.terminals
 
 

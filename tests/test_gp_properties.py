@@ -14,14 +14,15 @@ from symgait.gp import (GAIT_SLOTS, VARIATION_OPERATORS, Genome, GPConfig, Primi
                         check_expr, population_from_dict, population_to_dict, ramped_half_and_half,
                         replace_at, subtree_at, tree_depth, tree_size)
 from symgait.operators import OPERATOR_BY_NAME, bell, operator_of, pdiv, py_bell, py_pdiv
-from symgait.sensors import FEEDBACK_INPUTS
-from symgait.walking import INPUT_SYMBOLS
+from symgait.walking import FEEDBACK_INPUTS, INPUT_SYMBOLS, PHASE
+
+GAIT = {"phase": PHASE, "inputs": FEEDBACK_INPUTS}  # the walking task's terminal names (PrimitiveSet.gait)
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 configs = st.builds(
     lambda feedback, max_depth, max_size, erc, grammar, rounding: GPConfig(
-        primitives=PrimitiveSet.gait(feedback=feedback, erc_probability=erc, grammar=grammar),
+        primitives=PrimitiveSet.gait(**GAIT, feedback=feedback, erc_probability=erc, grammar=grammar),
         # (a primitive is a leaf of the construction but 4-6 nodes: the grammar's trees start shallower)
         population_size=8, max_depth=max_depth, max_size=max_size,
         init_depth=(1, min(3 if grammar == "none" else 2, max_depth)), mutation_depth=3, round_offspring=rounding),
@@ -67,7 +68,7 @@ def test_every_variation_returns_valid_genomes_within_limits(config, seed):
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), max_depth=st.integers(2, 8), grammar=st.sampled_from(["motion", "none"]))
 def test_feedback_off_never_yields_sensory_symbols(seed, max_depth, grammar):
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=False, erc_probability=0.1, grammar=grammar),
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=False, erc_probability=0.1, grammar=grammar),
                       population_size=8, max_depth=max_depth,
                       init_depth=(1, min(4 if grammar == "none" else 2, max_depth)))
     rng, prims, pop = _population(config, seed, count=10)
@@ -97,7 +98,7 @@ def test_serialization_round_trips_exactly(config, seed):
 
 
 def test_symbols_equal_the_gait_input_symbols():
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=True, erc_probability=0.0,
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=True, erc_probability=0.0,
                                                    feedback_probability=0.5), population_size=40)
     _, _, pop = _population(config, 3, count=40)
     used = set().union(*(e.free_symbols for g in pop for e in g.exprs))
@@ -169,7 +170,7 @@ def test_insertion_keeps_the_formula_and_adds_exactly_one_term_or_factor(seed, h
     # sensory input in the grammar, the phase or an input untyped; no constants, which SymPy would
     # fold into the parent's): the child is the parent with one subtree x replaced by head(x, t) or head(t, x).
     functions = {head: 1.0, "sin": 1.0, "bell": 1.0}
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=feedback, erc_probability=0.0, functions=functions,
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=feedback, erc_probability=0.0, functions=functions,
                                                    grammar=grammar),
                       population_size=4, mutation_depth=1, max_size=60, max_depth=12)
     prims = Primitives(config.primitives)
@@ -201,7 +202,7 @@ def test_insertion_keeps_the_formula_and_adds_exactly_one_term_or_factor(seed, h
 @given(seed=st.integers(0, 2**32 - 1), feedback=st.booleans(), params=cpg_slots,
        grammar=st.sampled_from(["motion", "none"]))
 def test_a_reflex_adds_exactly_one_gain_times_one_sensory_input(seed, feedback, params, grammar):
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=feedback, grammar=grammar), population_size=4)
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=feedback, grammar=grammar), population_size=4)
     prims = Primitives(config.primitives)
     parent = _cpg_parent(params)
     child = Variation(prims, config).apply("reflex", np.random.default_rng(seed), [parent])[0]
@@ -221,7 +222,7 @@ def test_a_reflex_adds_exactly_one_gain_times_one_sensory_input(seed, feedback, 
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), params=cpg_slots, grammar=st.sampled_from(["motion", "none"]))
 def test_constant_perturbation_changes_one_constant_and_keeps_full_precision(seed, params, grammar):
-    config = GPConfig(primitives=PrimitiveSet.gait(grammar=grammar), population_size=4)
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, grammar=grammar), population_size=4)
     parent = _cpg_parent(params)
     child = Variation(Primitives(config.primitives), config).apply(
         "constant_perturbation", np.random.default_rng(seed), [parent])[0]
@@ -234,7 +235,7 @@ def test_constant_perturbation_changes_one_constant_and_keeps_full_precision(see
 
 
 def test_the_rounding_engine_of_old_runs_still_rounds_what_a_variation_touches():
-    config = GPConfig(primitives=PrimitiveSet.gait(grammar="none"), population_size=4, round_offspring=True)
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, grammar="none"), population_size=4, round_offspring=True)
     parent = _cpg_parent([(0.7866666666666666, 1.7470000000000001, 0.7466666666666667, 1.34, 1)] * 5)
     child = Variation(Primitives(config.primitives), config).apply(
         "constant_perturbation", np.random.default_rng(0), [parent])[0]

@@ -19,12 +19,15 @@ from symgait.gp.bench import hash_fitness
 from symgait.operators import bell, pdiv
 from symgait.sensors import N_SENSORS
 from symgait.serialize import FormatError
-from symgait.walking import INPUT_SYMBOLS, FormulaController, WalkTask, gait_from_formulas, genome_from_gait, phases
+from symgait.walking import (FEEDBACK_INPUTS, INPUT_SYMBOLS, PHASE, FormulaController, WalkTask, gait_from_formulas,
+                             genome_from_gait, phases)
+
+GAIT = {"phase": PHASE, "inputs": FEEDBACK_INPUTS}  # the walking task's terminal names (PrimitiveSet.gait)
 
 PHI = INPUT_SYMBOLS[0]
 PITCH, ROLL = (sympy.Symbol(n, real=True) for n in ("pitch", "roll"))
 ROOT = Path(__file__).resolve().parent.parent
-GRAMMAR = Primitives(PrimitiveSet.gait(feedback=True)).grammar
+GRAMMAR = Primitives(PrimitiveSet.gait(**GAIT, feedback=True)).grammar
 
 
 @pytest.mark.parametrize("expr", [
@@ -65,10 +68,10 @@ def test_the_hand_tuned_gaits_are_sentences_and_seed_without_translation(name, s
 
 
 def test_a_seed_that_is_not_a_sentence_is_a_clear_error():
-    config = GPConfig(primitives=PrimitiveSet.gait(), population_size=4)
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT), population_size=4)
     with pytest.raises(ValueError, match="slot 'knee' is not a sentence of the motion grammar.*outside a primitive"):
         GPEngine(config=config, seed=0, initial=[{"knee": 0.15 * PHI ** 2}])
-    untyped = GPConfig(primitives=PrimitiveSet.gait(grammar="none"), population_size=4)
+    untyped = GPConfig(primitives=PrimitiveSet.gait(**GAIT, grammar="none"), population_size=4)
     GPEngine(config=untyped, seed=0, initial=[{"knee": 0.15 * PHI ** 2}])
     # ... and so is a checkpoint whose population breaks the grammar
     engine = GPEngine(config=config, seed=0)
@@ -79,7 +82,7 @@ def test_a_seed_that_is_not_a_sentence_is_a_clear_error():
 
 
 def _grammar_genomes(seed: int, feedback: bool, rounds: int = 2) -> list[Genome]:
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=feedback), population_size=8, max_depth=7,
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=feedback), population_size=8, max_depth=7,
                       max_size=35, init_depth=(1, 3))
     rng = np.random.default_rng(seed)
     prims = Primitives(config.primitives)
@@ -136,8 +139,8 @@ def test_the_boundary_check_sees_the_jump_of_an_untyped_formula():
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), feedback=st.booleans())
 def test_every_operator_keeps_the_types_and_does_something(seed, feedback):
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=feedback), population_size=8, max_depth=7, max_size=35,
-                      init_depth=(1, 2))
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=feedback), population_size=8, max_depth=7,
+                      max_size=35, init_depth=(1, 2))
     rng = np.random.default_rng(seed)
     prims = Primitives(config.primitives)
     variation = Variation(prims, config)
@@ -157,7 +160,7 @@ def test_every_operator_keeps_the_types_and_does_something(seed, feedback):
 
 
 def test_the_mode_is_saved_with_the_config_and_old_configs_read_as_untyped_and_rounding():
-    config = GPConfig(primitives=PrimitiveSet.gait(), population_size=4)
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT), population_size=4)
     data = json.loads(json.dumps(config.to_dict()))
     assert data["primitives"]["grammar"] == "motion" and data["round_offspring"] is False
     assert GPConfig.from_dict(data) == config
@@ -165,9 +168,11 @@ def test_the_mode_is_saved_with_the_config_and_old_configs_read_as_untyped_and_r
     old = GPConfig.from_dict(data)
     assert old.primitives.grammar == "none" and old.round_offspring is True
     with pytest.raises(ValueError, match="grammar must be one of"):
-        PrimitiveSet.gait(grammar="typed")
+        PrimitiveSet.gait(**GAIT, grammar="typed")
     with pytest.raises(ValueError, match="needs the phase"):
-        PrimitiveSet(variables=("x",), grammar="motion")
+        PrimitiveSet(variables=(), feedback=True, feedback_variables=("pitch",), grammar="motion")
+    # the task names the phase; the engine takes the first variable as it
+    assert str(Primitives(PrimitiveSet.gait(phase="theta", inputs=("pitch",))).grammar.phase) == "theta"
 
 
 # What the engine before the grammar and full-precision constants (commit 8be08fd) gives when it continues

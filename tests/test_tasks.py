@@ -126,8 +126,7 @@ def test_a_run_table_says_how_its_conditions_make_the_fitness():
 def test_scaled_inputs_reach_the_gait_in_physical_units_and_back():
     import sympy
 
-    from symgait.sensors import FEEDBACK_INPUTS, FEEDBACK_SCALES
-    from symgait.walking import genome_from_gait
+    from symgait.walking import FEEDBACK_INPUTS, FEEDBACK_SCALES, genome_from_gait
 
     phi, pitch, cop_x = (INPUT_SYMBOLS[0], INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("pitch")],
                          INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("cop_x")])
@@ -162,8 +161,7 @@ def test_the_input_scales_follow_their_stated_rule():
     # short-step CPG on -14, 0 and +10 degrees, on that model, to one significant digit
     import numpy as np
 
-    from symgait.walking import VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec
-    from symgait.sensors import FEEDBACK_SCALES, FEEDBACK_SOURCES
+    from symgait.walking import FEEDBACK_SCALES, FEEDBACK_SOURCES, VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec
     from symgait.sim import WorldConfig, run_episode
 
     largest = dict.fromkeys(FEEDBACK_SCALES, 0.0)

@@ -11,7 +11,7 @@ SLOPES = (-16.0, 10.0)
 
 def run(job):
     from symgait.walking import INPUT_SYMBOLS, FormulaController
-    from symgait.sensors import FEEDBACK_INPUTS
+    from symgait.walking import FEEDBACK_INPUTS
     from symgait.serialize import gait_from_dict
     from symgait.sim import WorldConfig, run_episode
 

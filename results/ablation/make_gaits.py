@@ -5,9 +5,8 @@ import json
 from dataclasses import replace
 
 from symgait.evolution import gait_from_run
-from symgait.sensors import FEEDBACK_INPUTS
 from symgait.serialize import gait_to_dict
-from symgait.walking import INPUT_SYMBOLS
+from symgait.walking import FEEDBACK_INPUTS, INPUT_SYMBOLS
 
 PITCH = INPUT_SYMBOLS[1 + FEEDBACK_INPUTS.index("pitch")]
 FROZEN_PITCH = 0.241  # rad: the evolved gait's mean torso pitch walking on -16 degrees, to three digits

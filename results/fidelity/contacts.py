@@ -67,9 +67,10 @@ def main(argv=None) -> int:
         import numpy as np
 
         from symgait.gp import GPConfig, Primitives, PrimitiveSet, ramped_half_and_half
-        from symgait.walking import DEFAULT_EVOLVED_DOFS, gait_from_formulas, make_task
+        from symgait.walking import DEFAULT_EVOLVED_DOFS, FEEDBACK_INPUTS, PHASE, gait_from_formulas, make_task
 
-        config = GPConfig(slots=DEFAULT_EVOLVED_DOFS, primitives=PrimitiveSet.gait(feedback=True),
+        config = GPConfig(slots=DEFAULT_EVOLVED_DOFS,
+                          primitives=PrimitiveSet.gait(phase=PHASE, inputs=FEEDBACK_INPUTS, feedback=True),
                           population_size=max(8, args.random), max_depth=6, max_size=25, init_depth=(1, 3))
         genomes = ramped_half_and_half(np.random.default_rng(1), Primitives(config.primitives), config, args.random)
         task = make_task("slope")

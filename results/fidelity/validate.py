@@ -102,11 +102,12 @@ def _random_gaits(count: int, seed: int) -> list[tuple[str, dict]]:
 
     from symgait.gp import GPConfig, Primitives, PrimitiveSet, ramped_half_and_half
     from symgait.serialize import gait_to_dict
-    from symgait.walking import DEFAULT_EVOLVED_DOFS, gait_from_formulas, make_task
+    from symgait.walking import DEFAULT_EVOLVED_DOFS, FEEDBACK_INPUTS, PHASE, gait_from_formulas, make_task
 
     task, out = make_task("slope"), []
     for feedback in (False, True):
-        config = GPConfig(slots=DEFAULT_EVOLVED_DOFS, primitives=PrimitiveSet.gait(feedback=feedback),
+        config = GPConfig(slots=DEFAULT_EVOLVED_DOFS,
+                          primitives=PrimitiveSet.gait(phase=PHASE, inputs=FEEDBACK_INPUTS, feedback=feedback),
                           population_size=max(8, count // 2), max_depth=6, max_size=25, init_depth=(1, 3))
         rng = np.random.default_rng(seed + feedback)
         for i, genome in enumerate(ramped_half_and_half(rng, Primitives(config.primitives), config, count // 2)):

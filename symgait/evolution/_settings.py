@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 from symgait.gp import GPConfig, PrimitiveSet
 from symgait.gp._tuning import TuningConfig
 from symgait.serialize import FormatError
-from symgait.walking import DEFAULT_EVOLVED_DOFS, WalkTask, make_task
+from symgait.walking import DEFAULT_EVOLVED_DOFS, FEEDBACK_INPUTS, PHASE, WalkTask, make_task
 
 from ._screening import ScreenConfig, screen_task
 
@@ -112,7 +112,7 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
     # In the motion grammar a primitive is a leaf of the construction but 4-6 canonical nodes
     # (sin(2*phi + c) is 6, the CPG's hip pitch 15): 35 nodes and depth 7 hold a sum of four weighted
     # primitives, and initial trees of construction depth 1-2 stay within them.
-    primitives = PrimitiveSet.gait(feedback=feedback, grammar=grammar)
+    primitives = PrimitiveSet.gait(phase=PHASE, inputs=FEEDBACK_INPUTS, feedback=feedback, grammar=grammar)
     if grammar == "none":
         limits = dict(max_depth=6, max_size=25, init_depth=(1, 3))
     else:
@@ -145,7 +145,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
-    (``symgait.sensors.FEEDBACK_SCALES``) rather than in physical units.
+    (``symgait.walking.FEEDBACK_SCALES``) rather than in physical units.
     variation: operator name -> weight, replacing the weights of the named operators only.
     grammar: "motion" (the phase only inside sin/cos/bell(k*phi + c): commands periodic and smooth in
         the phase, ``symgait.gp._grammar``) or "none" (untyped trees, the engine of the runs before
@@ -185,7 +185,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
             raise SettingsError(f"--aggregate must be one of {', '.join(AGGREGATES)}, got {aggregate!r}")
         overrides["aggregate"] = aggregate
     if scaled_inputs:
-        from symgait.sensors import FEEDBACK_SCALES
+        from symgait.walking import FEEDBACK_SCALES
 
         overrides["input_scales"] = dict(FEEDBACK_SCALES)
     if slopes is not None:

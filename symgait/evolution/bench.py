@@ -72,5 +72,9 @@ def bench_gp(*, run_dir: Path | None = None, population: int = 16, generations: 
                             f"generations, {duration:g} s episodes, seed {seed}, "
                             f"{'default' if workers is None else workers} workers"}
     if synthetic:
-        report.update(bench_gp_synthetic())
+        from symgait.gp import PrimitiveSet
+        from symgait.walking import FEEDBACK_INPUTS, PHASE
+
+        report.update(bench_gp_synthetic(primitives=PrimitiveSet.gait(phase=PHASE, inputs=FEEDBACK_INPUTS,
+                                                                      feedback=True)))
     return report

@@ -12,7 +12,6 @@ from dataclasses import dataclass, field, fields
 from symgait.gp._grammar import GRAMMARS
 from symgait.operators import GP_FUNCTIONS, OPERATOR_BY_NAME
 from symgait.serialize import FormatError
-from symgait.sensors import FEEDBACK_INPUTS, PHASE
 
 __all__ = ["PrimitiveSet", "GPConfig", "GAIT_SLOTS", "VARIATION_OPERATORS", "DEFAULT_VARIATION"]
 
@@ -58,19 +57,20 @@ class PrimitiveSet:
 
     variables: symbol names always available as leaves (gaits: the phase ``phi``; regression: ``x``).
     feedback_variables: sensory symbol names, available only when ``feedback`` is true.
+    The names come from the task (``PrimitiveSet.gait``): the engine knows no sensor.
     feedback_probability: share of variable leaves drawn from ``feedback_variables`` (when on).
     functions: operator name -> relative weight, from the table's GP functions (``gp_weight > 0``).
     erc_range, erc_digits: ephemeral random constants are uniform in the range, rounded to this many
         significant digits; erc_probability is the share of leaves that are constants.
     grammar: "none" (untyped trees: regression, and every run saved before 15 December 2026) or "motion"
-        (``symgait.gp._grammar``: the phase enters only as sin/cos/bell(k*phi + c), so every formula
-        is periodic and smooth in the phase; the phase is then drawn, where untyped GP draws the leaf
-        ``phi``, as a primitive of a random harmonic 1..max_harmonic and phase constant in [-pi, pi]).
+        (``symgait.gp._grammar``: the phase, the first of the variables, enters only as sin/cos/bell(k*phi + c),
+        so every formula is periodic and smooth in the phase; the phase is then drawn, where untyped GP draws
+        the leaf ``phi``, as a primitive of a random harmonic 1..max_harmonic and phase constant in [-pi, pi]).
     """
 
-    variables: tuple[str, ...] = (PHASE,)
+    variables: tuple[str, ...] = ("x",)
     feedback: bool = False
-    feedback_variables: tuple[str, ...] = FEEDBACK_INPUTS
+    feedback_variables: tuple[str, ...] = ()
     feedback_probability: float = 0.3
     functions: tuple[tuple[str, float], ...] = tuple((op.name, op.gp_weight) for op in GP_FUNCTIONS)
     erc_range: tuple[float, float] = (-1.0, 1.0)
@@ -113,9 +113,9 @@ class PrimitiveSet:
         if isinstance(self.max_harmonic, bool) or not isinstance(self.max_harmonic, int) or not (
                 1 <= self.max_harmonic <= 16):
             raise ValueError(f"max_harmonic must be an integer in 1..16, got {self.max_harmonic!r}")
-        if self.grammar == "motion" and PHASE not in self.variables:
-            raise ValueError(f"the motion grammar needs the phase {PHASE!r} among the variables; "
-                             "use grammar='none' for other tasks")
+        if self.grammar == "motion" and not self.variables:
+            raise ValueError("the motion grammar needs the phase as the first of the variables, "
+                             "e.g. variables=('phi',); use grammar='none' for other tasks")
         if self.grammar == "motion" and not any("phase" in OPERATOR_BY_NAME[n].arg_types
                                                 for n, w in self.functions if w > 0):
             raise ValueError("the motion grammar needs a primitive (sin, cos or bell) among the functions")
@@ -126,11 +126,12 @@ class PrimitiveSet:
         return self.variables + (self.feedback_variables if self.feedback else ())
 
     @classmethod
-    def gait(cls, *, feedback: bool = False, grammar: str = "motion", **changes) -> "PrimitiveSet":
-        """Phase plus (optionally) the per-leg sensory inputs of ``symgait.sensors``, in the motion
-        grammar unless ``grammar="none"``."""
-        return cls(variables=(PHASE,), feedback=feedback, feedback_variables=FEEDBACK_INPUTS,
-                   grammar=grammar, **changes)
+    def gait(cls, *, phase: str, inputs: tuple[str, ...], feedback: bool = False, grammar: str = "motion",
+             **changes) -> "PrimitiveSet":
+        """The phase plus (with ``feedback``) the task's sensory inputs, in the motion grammar unless
+        ``grammar="none"``. The task names both (``symgait.walking``: ``PHASE``, ``FEEDBACK_INPUTS``)."""
+        return cls(variables=(phase,), feedback=feedback, feedback_variables=tuple(inputs), grammar=grammar,
+                   **changes)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,6 @@ from symgait.gp._genome import Genome
 from symgait.gp._grammar import HARMONIC, PHASE_ARG, SIGNAL, VALUE, Grammar
 from symgait.gp._tree import check_expr, round_floats
 from symgait.operators import OPERATOR_BY_NAME
-from symgait.sensors import PHASE
 
 __all__ = ["round_significant", "Primitives", "ramped_half_and_half"]
 
@@ -43,7 +42,8 @@ class Primitives:
     def __init__(self, pset: PrimitiveSet):
         self.pset = pset
         self.terminals = frozenset(pset.terminals)
-        self.grammar = Grammar(PHASE, pset.max_harmonic) if pset.grammar == "motion" else None
+        # the motion grammar's phase is the first variable (PrimitiveSet.gait puts it there)
+        self.grammar = Grammar(pset.variables[0], pset.max_harmonic) if pset.grammar == "motion" else None
         drawn = [(OPERATOR_BY_NAME[name], w) for name, w in pset.functions if w > 0]
         # Point mutation may turn a primitive into another (sin -> bell): it draws from all of them.
         self.all_ops = [op for op, _ in drawn]

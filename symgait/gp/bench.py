@@ -106,14 +106,17 @@ def engine_share(records: list[dict], *, where: str = "history") -> dict:
     }
 
 
-def bench_gp_synthetic(population: int = 200, generations: int = 5, *, seed: int = 0,
-                       feedback: bool = True) -> dict:
-    """The engine's seconds per generation on ``bloat_fitness`` (keys prefixed ``synthetic_``)."""
+def bench_gp_synthetic(population: int = 200, generations: int = 5, *, primitives: PrimitiveSet,
+                       seed: int = 0) -> dict:
+    """The engine's seconds per generation on ``bloat_fitness`` (keys prefixed ``synthetic_``), with the
+    task's ``primitives`` (a gait's: ``PrimitiveSet.gait`` with the walking task's names)."""
     if isinstance(population, bool) or not isinstance(population, int) or population < 2:
         raise ValueError(f"population must be an integer >= 2, got {population!r}")
     if isinstance(generations, bool) or not isinstance(generations, int) or generations < 1:
         raise ValueError(f"generations must be an integer >= 1, got {generations!r}")
-    config = GPConfig(primitives=PrimitiveSet.gait(feedback=feedback), population_size=population)
+    if not isinstance(primitives, PrimitiveSet):
+        raise ValueError(f"primitives must be a PrimitiveSet, got {type(primitives).__name__}")
+    config = GPConfig(primitives=primitives, population_size=population)
     start = time.perf_counter()
     engine = GPEngine(config=config, seed=seed)
     init_seconds = time.perf_counter() - start

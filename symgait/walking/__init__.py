@@ -1,5 +1,7 @@
 """Walking: what a gait is, where it is scored, the hand-tuned gaits, and when it walks (no DART here).
 
+* ``_inputs``: what a formula reads, the phase and the per-leg feedback inputs (views of the
+  observation layout of ``symgait.sim.observation``);
 * ``_gait``: the semantics every controller shares (phases, ramp, mirror rule), ``GaitSpec`` and the
   lambdified ``FormulaController``;
 * ``_task``: walking tasks and scoring (``WalkTask``: conditions, episodes and seeds, the episode
@@ -15,12 +17,14 @@ from symgait.walking._cpg import (BASELINE, HAND_TUNED, PITCH_FEEDBACK_GAIN, SHO
                                   hand_tuned_spec, pitch_feedback_spec, short_step_spec, velocity_servo_spec)
 from symgait.walking._gait import (INPUT_SYMBOLS, LATERAL_DOFS, FormulaController, GaitSpec, mirror_factor, phases,
                                    ramp, side_input_table)
+from symgait.walking._inputs import FEEDBACK_INPUTS, FEEDBACK_SCALES, FEEDBACK_SOURCES, PHASE
 from symgait.walking._rates import WALKING_VELOCITY, WALKS_RATE, EpisodeRate, run_rate, walked, wilson_interval
 from symgait.walking._task import (AGGREGATES, CURRENT_SIM_MODEL, DEFAULT_EVOLVED_DOFS, DEFAULT_POSTURE, FALL_PENALTY,
                                    FITNESS_FORMULA, INVALID_SCORE, LEGACY_SIM_MODEL, SIM_MODEL_NAMES, TASKS, WalkTask,
                                    episode_score, gait_from_formulas, genome_from_gait, make_task, task_fitness)
 
 __all__ = [
+    "PHASE", "FEEDBACK_SOURCES", "FEEDBACK_INPUTS", "FEEDBACK_SCALES",
     "GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor", "ramp", "phases",
     "side_input_table",
     "WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA",

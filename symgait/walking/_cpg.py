@@ -22,9 +22,9 @@ from dataclasses import asdict, dataclass, replace
 
 import sympy
 
-from symgait.walking._gait import INPUT_SYMBOLS, FormulaController, GaitSpec
 from symgait.operators import bell
-from symgait.sensors import FEEDBACK_INPUTS
+from symgait.walking._gait import INPUT_SYMBOLS, FormulaController, GaitSpec
+from symgait.walking._inputs import FEEDBACK_INPUTS
 
 __all__ = ["CPGParams", "BASELINE", "SHORT_STEP", "VELOCITY_SERVO_BASELINE", "VELOCITY_SERVO_SHORT_STEP", "PITCH_FEEDBACK_GAIN", "baseline_spec", "baseline_controller",
            "short_step_spec", "pitch_feedback_spec", "HAND_TUNED", "hand_tuned_spec", "velocity_servo_spec"]

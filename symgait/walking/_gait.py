@@ -2,7 +2,7 @@
 
 A ``GaitSpec`` is what every controller of symgait is, whether hand-tuned or evolved: a phase
 oscillator of fixed stride duration T and, per anatomical leg DOF, a formula of the phase ``phi``
-and (with feedback) of the per-leg sensory inputs of ``symgait.sensors.FEEDBACK_INPUTS``.
+and (with feedback) of the per-leg sensory inputs of ``symgait.walking.FEEDBACK_INPUTS``.
 
 Semantics, identical in the lambdified controller below and in the generated Python and C:
 
@@ -37,7 +37,8 @@ from sympy.printing.pycode import PythonCodePrinter
 from symgait.operators import LAMBDIFY_MODULES
 from symgait.robot import (LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER, anatomical_sign,
                            joint_index, leg_joint)
-from symgait.sensors import FEEDBACK_INPUTS, FEEDBACK_SOURCES, PHASE, sensor_index
+from symgait.sensors import sensor_index
+from symgait.walking._inputs import FEEDBACK_INPUTS, FEEDBACK_SOURCES, PHASE
 
 __all__ = ["GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor",
            "ramp", "phases", "side_input_table"]

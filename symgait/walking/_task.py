@@ -35,7 +35,7 @@ import sympy
 
 from symgait.walking._gait import INPUT_SYMBOLS, GaitSpec
 from symgait.robot import LEG_DOFS
-from symgait.sensors import FEEDBACK_INPUTS
+from symgait.walking._inputs import FEEDBACK_INPUTS
 
 __all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "task_fitness", "AGGREGATES", "FITNESS_FORMULA",
            "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "FALL_PENALTY", "CURRENT_SIM_MODEL",
@@ -84,7 +84,7 @@ class WalkTask:
     early_fall_penalty: float = 0.0
     aggregate: str = "mean"
     # Feedback input -> the scale a genome reads it in (input / scale); absent inputs read in their
-    # physical units. Empty for every run made before scaled inputs (commit 1bb3021); see symgait.sensors.FEEDBACK_SCALES.
+    # physical units. Empty for every run made before scaled inputs (commit 1bb3021); see symgait.walking.FEEDBACK_SCALES.
     input_scales: Mapping[str, float] = field(default_factory=dict)
     # Randomised episodes per condition, the seed their worlds are drawn from (the run's seed), and the
     # simulation model (symgait.sim.SIM_MODELS) that scores them.
