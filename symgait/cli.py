@@ -219,6 +219,9 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--tune", is_flag=True, help="Tune the constants of the best structures by CMA-ES (memetic GP).")
 @click.option("--episodes", type=int, default=None,
               help="Randomised episodes per condition (default 1); their worlds are drawn from --seed.")
+@click.option("--early-stop/--no-early-stop", default=None,
+              help="End hopeless episodes early (no forward progress after 4 s, or 0.3 m sideways), "
+                   "scored as a fall (default: on).")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--feedback/--no-feedback", default=None, help="Allow sensory leaves (default: the preset's).")
 @click.option("--slope", type=float, default=None, help="Evolve on this slope (degrees) instead of the preset's ground.")
@@ -243,7 +246,7 @@ def _variation_weights(pairs) -> dict | None:
               help="Run directory (default: runs/<preset>-seed<S>-<time>).")
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
-def evolve(preset, population, generations, budget, screen, tune, episodes, seed, feedback, slope, stride_duration, duration, fall_penalty,
+def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, seed, feedback, slope, stride_duration, duration, fall_penalty,
            early_fall_penalty, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
            dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
@@ -266,7 +269,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, seed
         if resume:
             given = {"--population": population, "--generations": generations, "--slope": slope,
                      "--budget": budget, "--screen": screen, "--tune": tune or None, "--episodes": episodes,
-                     "--stride-duration": stride_duration, "--duration": duration,
+                     "--early-stop/--no-early-stop": early_stop, "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
                      "--seed-gait": seed_gait, "--aggregate": aggregate,
                      "--scaled-inputs": scaled_inputs or None, "--variation": variation or None}
@@ -283,7 +286,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, seed
                                             fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
                                             seed_gait=seed_gait, aggregate=aggregate,
                                             scaled_inputs=scaled_inputs, variation=_variation_weights(variation),
-                                            budget=budget, screen=screen, tune=tune, episodes=episodes)
+                                            budget=budget, screen=screen, tune=tune, episodes=episodes,
+                                            early_stop=early_stop is not False)
             if run_dir is None:
                 import datetime as dt
 

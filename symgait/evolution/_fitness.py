@@ -14,7 +14,7 @@ from symgait.walking import FormulaController, WalkTask, episode_score, gait_fro
 __all__ = ["GaitFitness", "evaluate_gait", "EPISODE_METRICS"]
 
 # Metrics kept with every score (first condition's episode; distance and falls also per condition).
-EPISODE_METRICS = ("distance", "velocity", "lateral_drift", "fell", "fall_time", "invalid",
+EPISODE_METRICS = ("distance", "velocity", "lateral_drift", "fell", "fall_time", "invalid", "stopped",
                    "cost_of_transport", "stride_length", "stride_duration", "duty_factor", "energy")
 
 _SIMULATIONS: dict = {}
@@ -39,7 +39,7 @@ def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
     per_condition = []
     for index, config in enumerate(task.world_configs()):
         sim = _simulation(config)
-        per_condition.append([sim.run(controller, task.duration, record=False, seed=seed)
+        per_condition.append([sim.run(controller, task.duration, record=False, seed=seed, stop=task.early_stop)
                               for seed in task.episode_seeds(index)])
     scores = [sum(episode_score(r, task) for r in runs) / len(runs) for runs in per_condition]
     fitness = task_fitness(scores, task)
@@ -49,6 +49,10 @@ def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
         metrics["distances"] = [plain(r.distance) for r in results[:len(per_condition)]]
     if len(results) > 1:
         metrics["falls"] = sum(bool(r.fell) for r in results)
+    if task.early_stop is not None:  # what the rule saved: episodes it ended, seconds simulated
+        metrics["stops"] = sum(r.stopped is not None for r in results)
+        metrics["simulated_seconds"] = float(sum(r.duration for r in results))
+        metrics["planned_seconds"] = float(len(results) * task.duration)
     return fitness, metrics, results
 
 

@@ -140,6 +140,31 @@ def failure_score(failure: EvalFailure) -> Score:
     return Score(FAILED, {"error": failure.reason})
 
 
+class StopLedger:
+    """Passes evaluations through, summing what the task's early-stop rule did (``symgait.walking.EarlyStop``)
+    in the scores it returns; ``take()`` gives the sums since the last call, for the history: episodes
+    stopped, seconds simulated, and the seconds those episodes would have run whole."""
+
+    def __init__(self, map_fn):
+        self.map_fn = map_fn
+        self._sums = [0, 0.0, 0.0]
+
+    def __call__(self, fn, genomes) -> list:
+        scores = self.map_fn(fn, genomes)
+        for score in scores:
+            metrics = score[1] if isinstance(score, tuple) and len(score) == 2 else None
+            if isinstance(metrics, dict) and "stops" in metrics:
+                self._sums[0] += int(metrics["stops"])
+                self._sums[1] += float(metrics.get("simulated_seconds", 0.0))
+                self._sums[2] += float(metrics.get("planned_seconds", 0.0))
+        return scores
+
+    def take(self) -> dict:
+        stops, simulated, planned = self._sums
+        self._sums = [0, 0.0, 0.0]
+        return {"stopped_episodes": stops, "simulated_seconds": simulated, "planned_seconds": planned}
+
+
 class RetryingMap:
     """An evaluator as the GP's map-like protocol: lost evaluations retried, failures as scores.
 
@@ -245,6 +270,8 @@ def _evolve(state: RunState, options: EvaluatorOptions, progress: Progress,
         record.update(episodes=stats.cost, episodes_total=eng.cost, budget=settings.budget)
         if isinstance(run_map, ScreenedMap):  # the screen's cost and promotions (multi-fidelity)
             record.update(run_map.last)
+        if ledger is not None:
+            record.update(ledger.take())
         retry = mapper.take_report()
         record.update({"retried": retry.resubmitted, "recovered": retry.recovered,
                        "infrastructure_failures": retry.infrastructure, "hangs": retry.hangs})
@@ -252,12 +279,14 @@ def _evolve(state: RunState, options: EvaluatorOptions, progress: Progress,
         _write_history(run_dir, records)
         progress.generation(record)
 
+    ledger = None
     if engine.generation < settings.generations:
         evaluator = make_evaluator(workers=options.workers, scheduler=options.scheduler,
                                    dask_local=options.dask_local, timeout=settings.evaluation_timeout)
         mapper = RetryingMap(evaluator, retries=options.retries)
         try:
-            run_map = mapper
+            ledger = StopLedger(mapper) if settings.task.early_stop is not None else None
+            run_map = mapper if ledger is None else ledger
             if settings.screen is not None:  # the screen runs through the same evaluator
                 run_map = ScreenedMap(run_map, settings.task, settings.screen)
             evolve(GaitFitness(settings.task), generations=settings.generations, engine=engine,

@@ -120,6 +120,7 @@ def _metrics(score) -> dict:
 
 
 def _passed(score) -> bool:
-    """Promoted: scored, stayed up and stayed valid for the whole screen."""
+    """Promoted: scored, stayed up, stayed valid and was not stopped early for the whole screen."""
     m = _metrics(score)
-    return math.isfinite(_fitness(score)) and "fell" in m and not m["fell"] and not m.get("invalid")
+    return (math.isfinite(_fitness(score)) and "fell" in m and not m["fell"] and not m.get("invalid")
+            and not m.get("stopped"))

@@ -141,7 +141,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          scaled_inputs: bool = False, variation: dict | None = None,
                          grammar: str = "motion", round_offspring: bool = False,
                          budget: float | None = None, screen: float | None = None,
-                         tune: bool | TuningConfig = False, episodes: int | None = None) -> EvolveSettings:
+                         tune: bool | TuningConfig = False, episodes: int | None = None,
+                         early_stop: bool = True) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
@@ -156,6 +157,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     screen: seconds of a one-condition screen episode before the full evaluation (None: no screen).
     tune: constant tuning by CMA-ES (True: the default ``TuningConfig``, or a ``TuningConfig``).
     episodes: randomised episodes per condition (default 1); their worlds come from the run's seed.
+    early_stop: end hopeless episodes early by the task's rule (``symgait.walking.EarlyStop``: no
+        forward progress, out of the corridor), scored as a fall then; False runs every episode whole.
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -169,6 +172,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
             raise SettingsError(f"--episodes must be an integer >= 1, got {episodes!r}")
         overrides["episodes"] = episodes
+    if not early_stop:
+        overrides["early_stop"] = None
     if duration is not None:
         overrides["duration"] = duration
     if stride_duration is not None:

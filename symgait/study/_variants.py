@@ -125,7 +125,7 @@ KINDS: dict[str, Variant] = {
     # losing a term it needs. Insertion also serves the open-loop control, so the pair stays matched.
     "growopen": Variant("slope", False, _EDGE_SLOPES, **_GROW),
     "growfb": Variant("slope", True, _EDGE_SLOPES, **_GROW),
-    # And with sensory leaves in units of each input's typical magnitude (symgait.sensors.FEEDBACK_SCALES),
+    # And with sensory leaves in units of each input's typical magnitude (symgait.walking.FEEDBACK_SCALES),
     # so that constants in [-1, 1] are useful gains for every input (cop_x in metres is 0.1 at most, pitch
     # in radians 0.3). The lone pitch leaf is then a gain of 0.5, which falls on -15 degrees after 20 s;
     # 0.15 and 0.3 walk it, and so does 1.0 at -16, where 0.5 falls after 11 s.
@@ -164,5 +164,6 @@ def variant_settings(config: "StudyConfig", kind: str, seed: int) -> "EvolveSett
                                 seed_gait=variant.seed_gait if config.seed_baseline else None,
                                 aggregate=variant.aggregate, scaled_inputs=variant.scaled_inputs,
                                 variation=dict(variant.variation) or None,
-                                # the study's runs were made by the untyped engine that rounds constants
-                                grammar="none", round_offspring=True)
+                                # the study's runs were made by the untyped engine that rounds constants,
+                                # every episode run whole
+                                grammar="none", round_offspring=True, early_stop=False)

@@ -7,7 +7,8 @@
 * ``_task``: walking tasks and scoring (``WalkTask``: conditions, episodes and seeds, the episode
   score, the fitness) and the map between a genome and its gait;
 * ``_cpg``: the hand-tuned CPGs every evolved gait is compared with;
-* ``_rates``: claims as rates, the walking criterion and Wilson intervals.
+* ``_rates``: claims as rates, the walking criterion and Wilson intervals;
+* ``_termination``: ``EarlyStop``, the task's rule that ends hopeless episodes early.
 
 The simulation is imported only inside the functions that run episodes.
 """
@@ -19,6 +20,7 @@ from symgait.walking._gait import (INPUT_SYMBOLS, LATERAL_DOFS, FormulaControlle
                                    ramp, side_input_table)
 from symgait.walking._inputs import FEEDBACK_INPUTS, FEEDBACK_SCALES, FEEDBACK_SOURCES, PHASE
 from symgait.walking._rates import WALKING_VELOCITY, WALKS_RATE, EpisodeRate, run_rate, walked, wilson_interval
+from symgait.walking._termination import EarlyStop
 from symgait.walking._task import (AGGREGATES, CURRENT_SIM_MODEL, DEFAULT_EVOLVED_DOFS, DEFAULT_POSTURE, FALL_PENALTY,
                                    FITNESS_FORMULA, INVALID_SCORE, LEGACY_SIM_MODEL, SIM_MODEL_NAMES, TASKS, WalkTask,
                                    episode_score, gait_from_formulas, genome_from_gait, make_task, task_fitness)
@@ -34,4 +36,5 @@ __all__ = [
     "PITCH_FEEDBACK_GAIN", "baseline_spec", "baseline_controller", "short_step_spec", "pitch_feedback_spec",
     "HAND_TUNED", "hand_tuned_spec", "velocity_servo_spec",
     "WALKING_VELOCITY", "WALKS_RATE", "walked", "wilson_interval", "EpisodeRate", "run_rate",
+    "EarlyStop",
 ]

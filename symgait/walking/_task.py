@@ -9,7 +9,9 @@ the course) of the episode score
     distance      forward displacement of the centre of mass along the course (m)
     fall_cost     0 if the robot stayed up, else fall_penalty + early_fall_penalty * (1 - fall_time / duration)
                   (m; duration is the task's episode length, so with early_fall_penalty > 0 an early
-                  fall costs more than a late one)
+                  fall costs more than a late one); an episode the task's ``early_stop`` rule ended
+                  (no forward progress, out of the corridor; ``symgait.walking._termination``) costs
+                  as a fall at the time it stopped
     energy_term   cost of transport, only when the task's energy_weight > 0
 
 and an invalid episode (NaN targets, exploding state) scores ``INVALID_SCORE``. With ``episodes`` K > 1
@@ -34,6 +36,7 @@ from typing import Mapping, Sequence
 import sympy
 
 from symgait.walking._gait import INPUT_SYMBOLS, GaitSpec
+from symgait.walking._termination import EarlyStop
 from symgait.robot import LEG_DOFS
 from symgait.walking._inputs import FEEDBACK_INPUTS
 
@@ -53,7 +56,7 @@ FALL_PENALTY = 1.0
 FITNESS_FORMULA = (
     "fitness = mean (aggregate 'mean') or minimum (aggregate 'min') over conditions of "
     "[distance - drift_weight*|lateral_drift| "
-    "- (fell ? fall_penalty + early_fall_penalty*(1 - fall_time/episode_duration) : 0) "
+    "- (fell or stopped early ? fall_penalty + early_fall_penalty*(1 - end_time/episode_duration) : 0) "
     f"- energy_weight*cost_of_transport]; invalid episode = {INVALID_SCORE}"
 )
 
@@ -91,8 +94,16 @@ class WalkTask:
     episodes: int = 1
     world_seed: int = 0
     sim_model: str = CURRENT_SIM_MODEL
+    # The termination rule of hopeless episodes (None: every episode runs its whole length, as every
+    # run made before the rule did).
+    early_stop: EarlyStop | None = EarlyStop()
 
     def __post_init__(self):
+        if isinstance(self.early_stop, dict):
+            object.__setattr__(self, "early_stop", EarlyStop.from_dict(self.early_stop))
+        if self.early_stop is not None and not isinstance(self.early_stop, EarlyStop):
+            raise ValueError(f"early_stop must be null or an object of after, min_velocity, corridor, "
+                             f"got {self.early_stop!r}")
         if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or not 1 <= self.episodes <= 1000:
             raise ValueError(f"episodes (randomised episodes per condition) must be an integer >= 1, got {self.episodes!r}")
         if isinstance(self.world_seed, bool) or not isinstance(self.world_seed, int) or self.world_seed < 0:
@@ -169,6 +180,8 @@ class WalkTask:
                 fields[key] = tuple(fields[key])
         # A task saved before the MX-28 model records no model: it was scored by the velocity servos.
         fields.setdefault("sim_model", LEGACY_SIM_MODEL)
+        # ... and one saved before the early-stop rule ran every episode to its end.
+        fields.setdefault("early_stop", None)
         return cls(**fields)
 
 
@@ -177,9 +190,11 @@ def episode_score(result, task: WalkTask) -> float:
     if result.invalid:
         return INVALID_SCORE
     score = float(result.distance) - task.drift_weight * abs(float(result.lateral_drift))
-    if result.fell:
+    stopped = getattr(result, "stopped", None)
+    if result.fell or stopped:
         # The episode stops at the fall, so the fraction lost is measured against the task's duration.
-        lost = 1.0 - min(1.0, max(0.0, (result.fall_time or 0.0) / task.duration))
+        end = (result.fall_time or 0.0) if result.fell else float(result.duration)
+        lost = 1.0 - min(1.0, max(0.0, end / task.duration))
         score -= task.fall_penalty + task.early_fall_penalty * lost
     if task.energy_weight > 0:
         cot = result.cost_of_transport

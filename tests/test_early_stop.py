@@ -1,0 +1,119 @@
+"""Early termination of hopeless episodes: the episode runner's stop hook, the task's rule, its score
+and what it saves (real DART, short episodes)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import sympy
+
+from symgait.evolution import GaitFitness
+from symgait.gp import Genome
+from symgait.sim import Simulation, WorldConfig
+from symgait.sim.bench import StandingController
+from symgait.walking import (EarlyStop, WalkTask, baseline_controller, baseline_spec, episode_score,
+                             genome_from_gait, make_task)
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return Simulation(WorldConfig())
+
+
+def test_a_standing_robot_is_stopped_once_the_rule_starts(sim):
+    rule = EarlyStop(after=1.0)
+    result = sim.run(StandingController(), 3.0, record=False, seed=3, stop=rule)
+    assert result.stopped is not None and result.stopped.startswith("no forward progress")
+    assert not result.fell and result.fall_time is None
+    assert result.duration == pytest.approx(1.0, abs=0.008)  # the first control tick at or after 1 s
+    whole = sim.run(StandingController(), 3.0, record=False, seed=3)
+    assert whole.stopped is None and whole.duration == pytest.approx(3.0)
+
+
+def test_the_rule_leaves_a_walking_episode_as_it_was(sim):
+    stopped = sim.run(baseline_controller(), 6.0, record=True, seed=1, stop=EarlyStop())
+    plain = sim.run(baseline_controller(), 6.0, record=True, seed=1)
+    assert stopped.stopped is None and plain.distance > 0.06  # the CPG walks past the rule's bar
+    assert stopped.distance == plain.distance
+    assert np.array_equal(stopped.timeseries.to_numpy(), plain.timeseries.to_numpy(), equal_nan=True)
+
+
+def test_the_corridor_stops_a_gait_that_leaves_the_line(sim):
+    result = sim.run(baseline_controller(), 6.0, record=True, seed=1,
+                     stop=EarlyStop(after=4.0, min_velocity=0.0, corridor=0.002))
+    assert result.stopped is not None and result.stopped.startswith("left the corridor")
+    side = result.timeseries["com_y"].to_numpy()
+    judged = result.timeseries["t"].to_numpy()[:-1] >= 4.0  # the ticks the rule was asked at and let go
+    assert abs(side[-1]) > 0.002 and (np.abs(side[:-1][judged]) <= 0.002).all()
+
+
+def test_a_stop_is_scored_as_a_fall_at_its_time(sim):
+    task = make_task("flat", duration=3.0, early_fall_penalty=1.0, early_stop=dict(after=1.0))
+    stopped = sim.run(StandingController(), 3.0, record=False, seed=0, stop=task.early_stop)
+    assert stopped.stopped
+    lost = 1.0 - stopped.duration / task.duration
+    expected = stopped.distance - task.drift_weight * abs(stopped.lateral_drift) - 1.0 - 1.0 * lost
+    assert episode_score(stopped, task) == pytest.approx(expected)
+    whole = sim.run(StandingController(), 3.0, record=False, seed=0)
+    assert episode_score(whole, task) > episode_score(stopped, task) + 1.0  # standing whole costs no fall
+
+
+def test_the_rule_is_saved_with_the_task_and_old_tasks_have_none():
+    task = make_task("flat")
+    assert task.early_stop == EarlyStop()
+    data = json.loads(json.dumps(task.to_dict()))
+    assert data["early_stop"] == {"after": 4.0, "min_velocity": 0.005, "corridor": 0.3}
+    assert WalkTask.from_dict(data) == task
+    del data["early_stop"]  # a task saved before the rule
+    assert WalkTask.from_dict(data).early_stop is None
+    assert make_task("flat", early_stop=None).early_stop is None
+
+
+@pytest.mark.parametrize("bad", [dict(after=-1.0), dict(corridor=0.0), dict(min_velocity=float("nan")),
+                                 dict(after=True), dict(speed=1.0)])
+def test_bad_rules_are_refused_with_the_field_named(bad):
+    with pytest.raises(ValueError, match="early_stop"):
+        make_task("flat", early_stop=bad)
+
+
+def test_the_fitness_counts_stops_and_the_seconds_simulated():
+    task = make_task("flat", duration=5.0, posture=dict(baseline_spec().posture), stride_duration=1.543)
+    cpg = genome_from_gait(task, baseline_spec())
+    walker = Genome.from_formulas(cpg, task.evolved_dofs)
+    stander = Genome.from_formulas({dof: sympy.Float(0.0) for dof in task.evolved_dofs}, task.evolved_dofs)
+    fitness = GaitFitness(task)
+    walk_fitness, walk = fitness(walker)
+    stand_fitness, stand = fitness(stander)
+    assert walk["stops"] == 0 and walk["simulated_seconds"] == pytest.approx(5.0) and walk["stopped"] is None
+    assert stand["stops"] == 1 and stand["simulated_seconds"] == pytest.approx(4.0, abs=0.008)
+    assert stand["stopped"].startswith("no forward progress") and walk_fitness > stand_fitness
+    off = GaitFitness(make_task("flat", duration=5.0, posture=dict(baseline_spec().posture), early_stop=None))
+    assert "stops" not in off(stander)[1]
+
+
+def test_a_run_logs_what_the_rule_stopped_and_saves_the_rule(tmp_path):
+    from symgait.evolution import EvaluatorOptions, load_run, settings_from_preset, start_run
+
+    settings = settings_from_preset("quick", population=6, generations=2, duration=5.0, seed=1)
+    assert settings.task.early_stop == EarlyStop()
+    start_run(settings, tmp_path / "on", options=EvaluatorOptions(workers=0))
+    records = [json.loads(line) for line in (tmp_path / "on" / "history.jsonl").read_text().splitlines()]
+    assert len(records) == 2
+    for r in records:
+        assert 0 <= r["stopped_episodes"] <= r["evaluations"]
+        assert 0 < r["simulated_seconds"] <= r["planned_seconds"] == pytest.approx(5.0 * r["evaluations"])
+    assert load_run(tmp_path / "on").settings.task.early_stop == EarlyStop()
+    off = settings_from_preset("quick", population=6, generations=1, duration=5.0, seed=1, early_stop=False)
+    start_run(off, tmp_path / "off", options=EvaluatorOptions(workers=0))
+    record = json.loads((tmp_path / "off" / "history.jsonl").read_text().splitlines()[0])
+    assert "stopped_episodes" not in record and load_run(tmp_path / "off").settings.task.early_stop is None
+
+
+def test_the_cli_turns_the_rule_off_and_refuses_it_on_resume(tmp_path, capsys):
+    from symgait.cli import main
+
+    assert main(["evolve", "--resume", "--no-early-stop", "--run-dir", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "early-stop" in err and not (tmp_path / "x").exists()
