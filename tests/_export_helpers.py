@@ -12,7 +12,7 @@ from symgait.export import ExportError
 from symgait.export._table import check_formula
 from symgait.operators import GP_FUNCTIONS, bell, pdiv
 from symgait.robot import JOINT_NAMES, LEG_DOFS, LOWER, UPPER
-from symgait.sensors import N_SENSORS
+from symgait.sim.observation import N_SENSORS
 from symgait.walking import INPUT_SYMBOLS, GaitSpec
 
 PHI = INPUT_SYMBOLS[0]

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from symgait.robot import LOWER, UPPER, anatomical_sign, joint_index, leg_joint
-from symgait.sensors import N_SENSORS
 from symgait.sim import WorldConfig, run_episode
+from symgait.sim.observation import N_SENSORS
 from symgait.walking import BASELINE, baseline_controller, baseline_spec
 
 

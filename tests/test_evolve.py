@@ -206,7 +206,7 @@ def test_a_feedback_seed_in_scaled_inputs_is_the_hand_tuned_gait():
     import numpy as np
 
     from symgait.evolution._runner import _baseline_genome
-    from symgait.sensors import N_SENSORS
+    from symgait.sim.observation import N_SENSORS
     from symgait.walking import FormulaController, gait_from_formulas, hand_tuned_spec
 
     settings = settings_from_preset("slope", population=4, generations=1, feedback=True, seed_gait="cpg-short-fb",

@@ -16,7 +16,7 @@ from symgait.export import (CompileError, CompilerNotFoundError, ExportError, co
                             find_compiler, load_controller, name_from_label, render_c, render_python, slug)
 from symgait.robot import JOINT_NAMES
 from symgait.serialize import gait_from_dict
-from symgait.sensors import N_SENSORS
+from symgait.sim.observation import N_SENSORS
 from symgait.walking import FormulaController, GaitSpec
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]

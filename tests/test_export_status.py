@@ -12,7 +12,7 @@ import sympy
 from _export_helpers import LOAD, PHI, ROLL, cpg_spec, feedback_spec
 
 from symgait.export import STATUS_FLAGS, export_gait, find_compiler, load_controller
-from symgait.sensors import N_SENSORS, sensor_index
+from symgait.sim.observation import N_SENSORS, sensor_index
 from symgait.walking import FormulaController, GaitSpec
 
 FLAGS = {name: value for name, value, _ in STATUS_FLAGS}

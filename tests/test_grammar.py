@@ -17,8 +17,8 @@ from symgait.gp import (VARIATION_OPERATORS, Genome, GPConfig, GPEngine, Primiti
                         evolve, ramped_half_and_half)
 from symgait.gp.bench import hash_fitness
 from symgait.operators import bell, pdiv
-from symgait.sensors import N_SENSORS
 from symgait.serialize import FormatError
+from symgait.sim.observation import N_SENSORS
 from symgait.walking import (FEEDBACK_INPUTS, INPUT_SYMBOLS, PHASE, FormulaController, WalkTask, gait_from_formulas,
                              genome_from_gait, phases)
 

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
+import sys
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -89,6 +92,58 @@ def test_the_gp_engine_never_imports_the_simulation_nor_the_simulation_the_gp():
                 if name != "symgait.gp" else True
         if name.startswith("symgait.sim"):
             assert not any(d.startswith(("symgait.gp", "symgait.evolution")) for d in deps), name
+
+
+def test_the_gp_engine_takes_its_terminals_from_the_task_not_from_the_sensors_or_the_gaits():
+    for name, deps in _graph().items():
+        if name.startswith("symgait.gp"):
+            assert not any(d.startswith(("symgait.walking", "symgait.sim", "symgait.study")) for d in deps), name
+
+
+# Modules that must import without DART: the engine (never DART), the observation layout beside the
+# sensors that fill it (read by controllers and the exporter), and the gait semantics and tasks.
+DART_FREE = ("symgait.gp", "symgait.gp.bench", "symgait.gp.regression", "symgait.sim", "symgait.sim.observation",
+             "symgait.walking", "symgait.operators", "symgait.serialize", "symgait.robot")
+
+
+def _loads_dartpy(statements: str) -> bool:
+    code = f"import sys\n{statements}\nprint('dartpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.split()[-1] == "True"
+
+
+def test_the_engine_the_observation_layout_and_the_gait_semantics_never_load_dart():
+    gp_modules = sorted(m for m in _modules() if m.startswith("symgait.gp"))
+    assert not _loads_dartpy("\n".join(f"import {m}" for m in (*DART_FREE, *gp_modules)))
+    # the probe sees DART when it is loaded: the simulation imports it on first use of a name
+    assert _loads_dartpy("import symgait.sim\nsymgait.sim.WorldConfig")
+
+
+def test_the_simulation_resolves_every_public_name_lazily():
+    import importlib
+
+    import symgait.sim as sim
+
+    assert set(sim._HOMES) == set(sim.__all__)
+    for name, home in sim._HOMES.items():
+        assert getattr(sim, name) is getattr(importlib.import_module(f"symgait.sim.{home}"), name), name
+    assert set(sim.__all__) <= set(dir(sim))
+    try:
+        sim.no_such_name
+    except AttributeError as exc:
+        assert "no_such_name" in str(exc)
+    else:
+        raise AssertionError("an unknown name must raise AttributeError")
+
+
+def test_no_module_name_in_two_places():
+    """A module (or package) name means one thing: ``sensors`` and ``sim/_sensors``, ``gp/tasks`` and
+    ``walking`` were two. ``bench`` is the one exception: each area's ``symgait bench <area>``."""
+    names = Counter(p.stem.lstrip("_") for p in PACKAGE.rglob("*.py") if p.name != "__init__.py")
+    names.update(p.name for p in PACKAGE.rglob("*") if p.is_dir() and (p / "__init__.py").is_file())
+    twice = {n: k for n, k in names.items() if k > 1 and n != "bench"}
+    assert twice == {}, twice
 
 
 def test_the_library_never_imports_click():

@@ -9,9 +9,9 @@ import pytest
 import sympy
 
 from symgait.robot import JOINT_NAMES, N_JOINTS, UPPER, joint_index
-from symgait.sensors import N_SENSORS, SENSOR_NAMES
 from symgait.sim import (COURSES, ConfigError, SensorParams, Simulation, WorldConfig, run_episode, terrain_of)
 from symgait.sim.bench import StandingController, bench_sim
+from symgait.sim.observation import N_SENSORS, SENSOR_NAMES
 from symgait.walking import INPUT_SYMBOLS, FormulaController, GaitSpec
 
 WEIGHT = 2.925325 * 9.81

@@ -157,8 +157,8 @@ def test_bad_input_scales_say_what_to_fix(scales, message):
 
 
 def test_the_input_scales_follow_their_stated_rule():
-    # symgait.sensors: the largest 99th percentile of |input| over 30 s of the velocity-servo model's
-    # short-step CPG on -14, 0 and +10 degrees, on that model, to one significant digit
+    # symgait.walking.FEEDBACK_SCALES: the largest 99th percentile of |input| over 30 s of the velocity-servo
+    # model's short-step CPG on -14, 0 and +10 degrees, on that model, to one significant digit
     import numpy as np
 
     from symgait.walking import FEEDBACK_SCALES, FEEDBACK_SOURCES, VELOCITY_SERVO_SHORT_STEP, FormulaController, short_step_spec

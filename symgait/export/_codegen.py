@@ -25,8 +25,8 @@ import sympy
 from symgait.operators import BELL_K, PDIV_EPS
 from symgait.paths import templates_dir
 from symgait.robot import JOINT_NAMES, LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER
-from symgait.sensors import SENSOR_NAMES
 from symgait.serialize import gait_to_dict
+from symgait.sim.observation import SENSOR_NAMES
 from symgait.walking import INPUT_SYMBOLS, GaitSpec, side_input_table
 
 from ._c_printer import c_code

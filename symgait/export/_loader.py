@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from symgait.robot import N_JOINTS
-from symgait.sensors import N_SENSORS
+from symgait.sim.observation import N_SENSORS
 
 from ._errors import CompileError, CompilerNotFoundError, ExportError
 
@@ -185,7 +185,7 @@ class CController:
             self._obs[:] = observation[:N_SENSORS]
         else:
             raise ValueError(f"observation has {n} values; the controller reads {N_SENSORS} "
-                             "(symgait.sensors.SENSOR_NAMES)")
+                             "(symgait.sim.observation.SENSOR_NAMES)")
         self.status = int(self._step(self._state_ptr, t, self._obs_ptr, self._out_ptr))
         return self._out.copy()
 

@@ -3,6 +3,8 @@
 Nothing here imports the GP: a controller is any object with ``reset()`` and
 ``step(t, observation) -> 20 joint targets`` (``symgait.robot.JOINT_NAMES`` order, radians).
 
+* ``observation``: the observation layout (``SENSOR_NAMES``, ``N_SENSORS``, ``sensor_index``) every
+  controller reads, plain Python;
 * ``WorldConfig`` (frozen): slope or course, physics step, control period, latency, friction, the
   actuator model (``MX28Params``), the sensor model (``SensorParams``), the randomisation ranges
   (``Randomization``), fall thresholds; ``WorldConfig.legacy()`` is the model of runs made before
@@ -12,17 +14,42 @@ Nothing here imports the GP: a controller is any object with ``reset()`` and
 * ``run_episode(controller, config, duration, seed=...)`` -> ``EpisodeResult`` in a fresh world;
   ``Simulation(config).run(controller, duration, seed=...)`` does the same for evaluation workers.
 * ``bench.bench_sim()``: the Python overhead of an episode against bare ``world.step()``.
+
+The names below are imported on first use (PEP 562), so that ``symgait.sim.observation`` and code that
+only names the simulation (the GP engine's callers, the exporter, the walking semantics) never load
+DART; ``tests/test_layout.py`` checks it in a fresh interpreter.
 """
 
-from ._episode import MAX_DURATION, EpisodeResult, Simulation, run_episode
-from ._metrics import LIFT_OFF, TOUCH_DOWN, GaitEvents, gait_events
-from ._actuator import MX28Actuators, MX28Params, VelocityServos
-from ._model import RobotModel, load_robot, urdf_path
-from ._physics import Physics
-from ._placement import place_robot
-from ._randomize import Randomization, episode_seed
-from ._sensing import SensorParams, Sensors, neutral_observation
-from ._world import COURSES, LEGACY_MODEL, SIM_MODELS, ConfigError, Course, Terrain, WorldConfig, build_world, terrain_of
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ._actuator import MX28Actuators, MX28Params, VelocityServos
+    from ._episode import MAX_DURATION, EpisodeResult, Simulation, run_episode
+    from ._metrics import LIFT_OFF, TOUCH_DOWN, GaitEvents, gait_events
+    from ._model import RobotModel, load_robot, urdf_path
+    from ._physics import Physics
+    from ._placement import place_robot
+    from ._randomize import Randomization, episode_seed
+    from ._sensing import SensorParams, Sensors, neutral_observation
+    from ._world import (COURSES, LEGACY_MODEL, SIM_MODELS, ConfigError, Course, Terrain, WorldConfig, build_world,
+                         terrain_of)
+
+# Public name -> the private module that defines it.
+_HOMES = {
+    **dict.fromkeys(("MAX_DURATION", "EpisodeResult", "Simulation", "run_episode"), "_episode"),
+    **dict.fromkeys(("LIFT_OFF", "TOUCH_DOWN", "GaitEvents", "gait_events"), "_metrics"),
+    **dict.fromkeys(("MX28Actuators", "MX28Params", "VelocityServos"), "_actuator"),
+    **dict.fromkeys(("RobotModel", "load_robot", "urdf_path"), "_model"),
+    "Physics": "_physics",
+    "place_robot": "_placement",
+    **dict.fromkeys(("Randomization", "episode_seed"), "_randomize"),
+    **dict.fromkeys(("SensorParams", "Sensors", "neutral_observation"), "_sensing"),
+    **dict.fromkeys(("COURSES", "LEGACY_MODEL", "SIM_MODELS", "ConfigError", "Course", "Terrain", "WorldConfig",
+                     "build_world", "terrain_of"), "_world"),
+}
 
 __all__ = [
     "WorldConfig", "Course", "COURSES", "ConfigError", "Terrain", "terrain_of", "build_world",
@@ -32,3 +59,16 @@ __all__ = [
     "EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "LIFT_OFF", "TOUCH_DOWN",
     "GaitEvents", "gait_events",
 ]
+
+
+def __getattr__(name: str):
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

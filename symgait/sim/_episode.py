@@ -24,13 +24,13 @@ import numpy as np
 import pandas as pd
 
 from symgait.robot import JOINT_NAMES, LOWER, N_JOINTS, UPPER
-from symgait.sensors import N_SENSORS, SENSOR_NAMES, sensor_index
 
 from ._metrics import gait_events, wrap_angle
 from ._physics import Physics
 from ._placement import place_robot
 from ._sensing import GRAVITY, neutral_observation
 from ._world import ConfigError, WorldConfig
+from .observation import N_SENSORS, SENSOR_NAMES, sensor_index
 
 __all__ = ["EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "MAX_SPEED"]
 

@@ -42,10 +42,10 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 
 from symgait.robot import JOINT_NAMES
-from symgait.sensors import N_SENSORS, sensor_index
 
 from ._model import ACCELEROMETER_OFFSET
 from ._params import check_numbers, sources
+from .observation import N_SENSORS, sensor_index
 
 __all__ = ["Sensors", "SensorParams", "neutral_observation", "GRAVITY"]
 

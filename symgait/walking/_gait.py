@@ -37,7 +37,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from symgait.operators import LAMBDIFY_MODULES
 from symgait.robot import (LEG_DOFS, LOWER, N_JOINTS, SIDES, UPPER, anatomical_sign,
                            joint_index, leg_joint)
-from symgait.sensors import sensor_index
+from symgait.sim.observation import sensor_index
 from symgait.walking._inputs import FEEDBACK_INPUTS, FEEDBACK_SOURCES, PHASE
 
 __all__ = ["GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor",

@@ -1,7 +1,9 @@
 """The observation layout shared by the simulation, the controllers and the generated code.
 
 An observation is a flat float vector in ``SENSOR_NAMES`` order (the generated C takes it as
-``const double *sensors``). Units and frames:
+``const double *sensors``), filled by the sensor model (``_sensing.py``) at the control rate. Plain
+Python: importing it loads no DART (``symgait.sim`` imports its DART parts on first use), so the
+controllers, the exporter and the walking semantics read the layout without the simulator. Units and frames:
 
 * ``roll``, ``pitch``: torso roll and pitch (rad), ZYX Euler angles of the torso in the world frame
   (pitch > 0 leans forward: rotation about +y; roll > 0 leans to the right: rotation about +x).
