@@ -220,7 +220,7 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--episodes", type=int, default=None,
               help="Randomised episodes per condition (default 1); their worlds are drawn from --seed.")
 @click.option("--early-stop/--no-early-stop", default=None,
-              help="End hopeless episodes early (no forward progress after 4 s, or 0.3 m sideways), "
+              help="End hopeless episodes early (no forward progress after 4 s, or 1 m sideways), "
                    "scored as a fall (default: on).")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--feedback/--no-feedback", default=None, help="Allow sensory leaves (default: the preset's).")

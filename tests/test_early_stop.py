@@ -64,7 +64,7 @@ def test_the_rule_is_saved_with_the_task_and_old_tasks_have_none():
     task = make_task("flat")
     assert task.early_stop == EarlyStop()
     data = json.loads(json.dumps(task.to_dict()))
-    assert data["early_stop"] == {"after": 4.0, "min_velocity": 0.005, "corridor": 0.3}
+    assert data["early_stop"] == {"after": 4.0, "min_velocity": 0.005, "corridor": 1.0}
     assert WalkTask.from_dict(data) == task
     del data["early_stop"]  # a task saved before the rule
     assert WalkTask.from_dict(data).early_stop is None

@@ -10,7 +10,9 @@ The rule, from ``after`` seconds on (so the stand and the first strides are neve
 * no forward progress: the CoM has advanced less than ``min_velocity * t`` since the start. With
   the default 5 mm/s, half the walking criterion (``WALKING_VELOCITY``), a gait that averages 1 cm/s
   from t = 2 s on (after the stand and the ramp of the default gaits) is never stopped by it;
-* out of the corridor: the CoM is more than ``corridor`` m to either side of where it started.
+* out of the corridor: the CoM is more than ``corridor`` m to either side of where it started. A
+  metre, because the hand-tuned CPG itself drifts up to 0.62 m in a 30 s randomised episode it walks
+  (``results/early_stop/``: at 0.3 m the rule stopped 2 of its 7 walks).
 
 It is plain data, saved with every run (``WalkTask.early_stop``); runs made before it (16 December
 2026) have none, and resume and reproduce unchanged.
@@ -37,7 +39,7 @@ class EarlyStop:
 
     after: float = 4.0
     min_velocity: float = WALKING_VELOCITY / 2
-    corridor: float = 0.3
+    corridor: float = 1.0
 
     def __post_init__(self):
         for f in fields(self):
