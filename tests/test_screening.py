@@ -101,3 +101,9 @@ def test_cli_budget_errors_are_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "--budget" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_screen_runs_one_world_whatever_the_tasks_k():
+    task = make_task("flat", duration=6.0, episodes=3)
+    cut = screen_task(task, ScreenConfig(duration=2.0))
+    assert cut.episodes == 1 and cut.episode_seeds(0) == task.episode_seeds(0)[:1]

@@ -1,7 +1,8 @@
 """Multi-fidelity evaluation: a cheap screen (one short episode, one condition) before the full one.
 
 Most genomes of a GP population, and nearly all random ones, fall within seconds. The screen runs
-each genome of a batch for ``ScreenConfig.duration`` seconds on one condition of the task; only a
+each genome of a batch for ``ScreenConfig.duration`` seconds on one condition of the task, in one
+randomised world whatever the task's K (with the default condition 0, the full evaluation's first); only a
 genome that neither falls nor blows up there is promoted to the full evaluation (every condition,
 the task's episode length). A genome that fails the screen keeps the screen's score, marked
 ``fidelity: screen``: selection ranks it (its fall penalty puts it below almost every promoted genome),
@@ -56,16 +57,18 @@ class ScreenConfig:
 
 
 def screen_task(task: WalkTask, config: ScreenConfig) -> WalkTask:
-    """The task cut to the screen: one condition, the screen's episode length."""
+    """The task cut to the screen: one condition, one episode, the screen's episode length."""
     if config.condition >= task.n_conditions:
         raise ValueError(f"the screen's condition {config.condition} is not one of the task's "
                          f"{task.n_conditions} conditions")
     if config.duration >= task.duration:
         raise ValueError(f"the screen's episode ({config.duration:g} s) must be shorter than the task's "
                          f"({task.duration:g} s)")
+    # One world: the screen is the cheap test, and K worlds would cost K times as much.
     if config.condition < len(task.slopes):
-        return replace(task, slopes=(task.slopes[config.condition],), course=None, duration=config.duration)
-    return replace(task, slopes=(), duration=config.duration)
+        return replace(task, slopes=(task.slopes[config.condition],), course=None, duration=config.duration,
+                       episodes=1)
+    return replace(task, slopes=(), duration=config.duration, episodes=1)
 
 
 class ScreenedMap:
