@@ -31,7 +31,9 @@ def main(seed: int = 0, populations: int = 1) -> dict:
                 fitness, metrics = GaitFitness(task)(genome)
                 row[name] = {"cpu_seconds": time.process_time() - start, "fitness": fitness,
                              "fell": bool(metrics["fell"]), "stopped": metrics.get("stopped"),
-                             "simulated_seconds": metrics.get("simulated_seconds", task.duration),
+                             # one condition, one episode: it ran to its fall, its stop or its end
+                             "simulated_seconds": metrics.get("simulated_seconds",
+                                                              metrics["fall_time"] if metrics["fell"] else task.duration),
                              "distance": metrics["distance"]}
             rows.append(row)
     total = {k: sum(r[k]["cpu_seconds"] for r in rows) for k in ("on", "off")}
