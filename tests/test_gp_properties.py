@@ -192,9 +192,15 @@ def test_insertion_keeps_the_formula_and_adds_exactly_one_term_or_factor(seed, h
     path, _ = explained[0]
     x = subtree_at(old, path)
     # (a sum joined by add, or a product by mul, is flattened into the child's; t - x negates x)
-    assert new.has(x) or new.has(-x) or x.func == op.sympy_func
-    assert {float(f) for f in old.atoms(sympy.Float)} <= {float(f) for f in new.atoms(sympy.Float)} | {
-        -float(f) for f in new.atoms(sympy.Float)}
+    kept = {float(f) for f in new.atoms(sympy.Float)}
+    kept |= {-v for v in kept}
+    # The one way SymPy's canonical form takes a constant x away: x*t beside a like term m*t
+    # (phi + x becomes phi + x*phi = (1 + x)*phi); then x lives on in the coefficient m + x.
+    folded = (head == "mul" and x.is_Float and not new.has(x)
+              and any(abs(v - (m + float(x))) <= 1e-12 * max(1.0, abs(v)) for v in kept for m in range(-3, 4)))
+    assert new.has(x) or new.has(-x) or x.func == op.sympy_func or folded
+    lost = {float(x)} if folded else set()
+    assert {float(f) for f in old.atoms(sympy.Float)} - lost <= kept
     assert prims.check(new, config) is None
 
 
