@@ -1,6 +1,6 @@
-"""The observation vector, filled in ``symgait.sensors.SENSOR_NAMES`` order at the control rate.
+"""The observation vector, filled in ``symgait.sim.observation.SENSOR_NAMES`` order at the control rate.
 
-Units and frames are those documented in ``symgait.sensors``. What the robot's own sensors give
+Units and frames are those documented in ``symgait.sim.observation``. What the robot's own sensors give
 (the inputs a controller may feed back) is modelled as the robot measures it, never the simulator's
 truth (``SensorParams`` has the figures and their sources):
 
