@@ -569,7 +569,13 @@ def bench_evolve_cmd(population, generations, duration, as_json):
 @click.option("--budget", type=float, default=300.0, show_default=True, metavar="EPISODES",
               help="Episodes each run may spend (a screen episode counts its share).")
 @click.option("--duration", type=float, default=10.0, show_default=True, help="Seconds per training episode.")
-@click.option("--validation", type=float, default=30.0, show_default=True, help="Seconds of the validation episode.")
+@click.option("--episodes", type=int, default=3, show_default=True, metavar="K",
+              help="Randomised training worlds per condition, drawn from each run's seed (every method).")
+@click.option("--validation", type=float, default=30.0, show_default=True, help="Seconds of a validation episode.")
+@click.option("--validation-episodes", type=int, default=10, show_default=True, metavar="N",
+              help="Held-out randomised worlds every gait (and the hand-tuned CPG) is validated on.")
+@click.option("--validation-seed", type=int, default=1000, show_default=True,
+              help="The run seed the held-out worlds are drawn from (not a training seed 0..S-1).")
 @click.option("--population", type=int, default=16, show_default=True, help="GP population.")
 @click.option("--screen", type=float, default=None, help="Seconds of the GP's screen episode (default a third of --duration).")
 @click.option("--methods", default=",".join(("gp", "gp-plain", "cma-cpg")), show_default=True)
@@ -578,23 +584,30 @@ def bench_evolve_cmd(population, generations, duration, as_json):
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Also write search.json and README.md (the table and the command) here.")
 @click.option("--json", "as_json", is_flag=True)
-def bench_search_cmd(seeds, budget, duration, validation, population, screen, methods, starts, workers, out_dir,
-                     as_json):
-    """GP with grammar, tuning and screen against the plain GP and CMA-ES on the CPG, at one episode budget."""
-    from symgait.evolution.bench_search import SearchBenchConfig, bench_search, search_markdown
+def bench_search_cmd(seeds, budget, duration, episodes, validation, validation_episodes, validation_seed, population,
+                     screen, methods, starts, workers, out_dir, as_json):
+    """GP with grammar, tuning and screen against the plain GP and CMA-ES on the CPG, at one episode budget,
+    trained on K randomised worlds per run and validated on N held-out ones."""
+    from symgait.evolution.bench_search import SearchBenchConfig, SearchBenchError, bench_search, search_markdown
 
     if workers is not None and workers < 0:
         raise CLIError(f"--workers must be >= 0 (0 evaluates in this process), got {workers}")
     try:
-        config = SearchBenchConfig(seeds=seeds, budget=budget, duration=duration, validation=validation,
-                                   population=population, screen=screen, workers=workers,
+        config = SearchBenchConfig(seeds=seeds, budget=budget, duration=duration, episodes=episodes,
+                                   validation=validation, validation_episodes=validation_episodes,
+                                   validation_seed=validation_seed, population=population, screen=screen,
+                                   workers=workers,
                                    methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
                                    starts=tuple(m.strip() for m in starts.split(",") if m.strip()))
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    result = bench_search(config, log=None if as_json else lambda line: click.echo(line, err=True))
+    try:
+        result = bench_search(config, log=None if as_json else lambda line: click.echo(line, err=True))
+    except SearchBenchError as exc:  # the CPG's validation lost to the machine: nothing to compare with
+        raise CLIError(str(exc)) from None
     command = (f"symgait bench search --seeds {seeds} --budget {budget:g} --duration {duration:g} "
-               f"--validation {validation:g} --population {population}"
+               f"--episodes {episodes} --validation {validation:g} --validation-episodes {validation_episodes} "
+               f"--validation-seed {validation_seed} --population {population}"
                + ("" if screen is None else f" --screen {screen:g}")
                + f" --methods {','.join(config.methods)} --starts {','.join(config.starts)}"
                + ("" if out_dir is None else f" --out {out_dir}"))

@@ -7,30 +7,90 @@ import json
 import pytest
 
 from symgait.cli import main
-from symgait.evolution.bench_search import (SearchBenchConfig, Validate, _plain_spec, bench_search, cpg_params,
-                                            search_markdown)
-from symgait.walking import BASELINE, baseline_spec, make_task
+from symgait.evolution.bench_search import (CPGFitness, SearchBenchConfig, bench_search, cpg_params, gait_validation,
+                                            run_outcome, search_markdown)
+from symgait.walking import BASELINE, baseline_controller, baseline_spec, make_task, run_rate
+
+# Two seeds, so that a run training on another seed's worlds (or on world 0's) shows; K = 2, N = 3.
+TINY = dict(seeds=2, budget=10, duration=0.75, episodes=2, validation=1.0, validation_episodes=3, validation_seed=7,
+            population=4, methods=("gp", "cma-cpg"), starts=("cpg",))
 
 
-def test_the_peer_seeded_with_the_cpg_starts_from_the_cpg_and_every_method_reports():
-    config = SearchBenchConfig(seeds=1, budget=6, duration=2.0, validation=2.5, population=4,
-                               methods=("gp", "cma-cpg"), starts=("cpg",), workers=2)
-    result = bench_search(config)
+@pytest.fixture(scope="module")
+def tiny():
+    return bench_search(SearchBenchConfig(**TINY, workers=2))
+
+
+def test_every_method_trains_on_its_seeds_worlds_and_is_validated_on_the_held_out_ones(tiny):
+    from symgait.sim import WorldConfig, episode_seed
+
+    result = tiny
+    assert result["model"] == "mx28-motor/1" and result["training_worlds"] == 2
+    assert result["validation_worlds"] == [episode_seed(7, 0, k) for k in range(3)]
+    # The reference is the CPG on the held-out worlds, whole episodes, as `simulate --episodes` runs them.
+    rate = run_rate(baseline_controller(), WorldConfig(), 1.0, episodes=3, seed=7)
+    cpg = result["cpg"]
+    assert (cpg["walked"], cpg["episodes"], cpg["falls"]) == (rate.successes, 3, sum(r.fell for r in rate.results))
+    assert cpg["mean_velocity"] == pytest.approx(sum(r.velocity for r in rate.results) / 3, abs=1e-12)
     assert set(result["summary"]) == {"gp/cpg", "cma-cpg/cpg"}
-    cpg = Validate(make_task("flat", duration=2.5))(_plain_spec(baseline_spec()))
-    assert result["cpg_velocity"] == cpg["velocity"]  # the reference is the CPG's own validation episode
     for run in result["runs"]:
-        assert run["episodes"] >= 6  # the budget is spent, at most one generation past it
+        assert (run["world_seed"], run["training_worlds"]) == (run["seed"], 2)  # K worlds of the run's own seed
+        assert run["episodes"] >= 10  # the budget is spent, at most one generation past it
         assert run["trace"] and all(a["episodes"] <= b["episodes"] for a, b in zip(run["trace"], run["trace"][1:]))
+        assert run["best"]["episodes"] == 3 and run["trace"][-1]["walked"] == run["best"]["walked"]
         if run["episodes_to_walking"] is not None:
             assert run["episodes_to_walking"] in [t["episodes"] for t in run["trace"]]
-        assert run["success"] == (not run["best_fell"] and run["best_velocity"] >= result["cpg_velocity"])
-    gp = next(r for r in result["runs"] if r["method"] == "gp")
-    assert gp["tuning_evaluations"] > 0 and gp["formulas"]
-    cma = next(r for r in result["runs"] if r["method"] == "cma-cpg")
-    assert set(cma["params"]) == {"crouch", "lean", "balance", "flexion", "flexion_phase", "compass", "compass_phase"}
+        assert run["success"] == (run["best"]["walked"] >= 0.8 * 3
+                                  and run["best"]["mean_velocity"] >= cpg["mean_velocity"])
+    for run in (r for r in result["runs"] if r["method"] == "cma-cpg"):
+        # the peer's best scores what it scored in training on the K worlds of its seed, recomputed here
+        task = make_task("flat", duration=0.75, posture=dict(baseline_spec().posture),
+                         stride_duration=BASELINE.stride_duration, episodes=2, world_seed=run["seed"])
+        assert CPGFitness(task)(run["x"])[0] == run["training_fitness"]
+        assert set(run["params"]) == {"crouch", "lean", "balance", "flexion", "flexion_phase", "compass",
+                                      "compass_phase"}
+    gp = [r for r in result["runs"] if r["method"] == "gp"]
+    assert all(r["tuning_evaluations"] > 0 and r["formulas"] for r in gp)
     table = search_markdown(result, "symgait bench search ...")
-    assert "| gp | cpg |" in table and "| cma-cpg | cpg |" in table
+    assert "| gp | cpg |" in table and "| cma-cpg | cpg |" in table and "| CPG (hand-tuned) |" in table
+    assert all(word in table for word in ("`mx28-motor/1`", "K = 2", "N = 3", "validation seed 7"))
+
+
+def test_the_bench_is_bit_identical_in_this_process(tiny):
+    # seed 0 alone, in this process: its runs and the CPG's validation are the 2-worker bench's
+    serial = bench_search(SearchBenchConfig(**(TINY | {"seeds": 1}), workers=0))
+
+    def runs(result):
+        return json.dumps([{k: v for k, v in r.items() if k != "seconds"} for r in result["runs"] if r["seed"] == 0])
+
+    assert runs(serial) == runs(tiny) and serial["cpg"] == tiny["cpg"]
+    assert serial["validation_worlds"] == tiny["validation_worlds"]
+
+
+def _episode(walked, velocity, fell=False):
+    return {"walked": walked, "fell": fell, "velocity": velocity}
+
+
+def test_a_gait_walks_at_80_percent_of_the_worlds_and_its_velocity_counts_the_falls():
+    four = gait_validation([_episode(True, 0.05)] * 4 + [_episode(False, 0.02, fell=True)])
+    assert (four["walked"], four["walks"], four["falls"]) == (4, True, 1)
+    assert four["mean_velocity"] == pytest.approx((4 * 0.05 + 0.02) / 5)  # the fall counts up to its fall
+    assert four["interval"][0] < 0.8 < four["interval"][1] <= 1.0
+    lost = gait_validation([_episode(True, 0.05)] * 3 + [_episode(False, 0.0, fell=True), "lost"])
+    assert (lost["walked"], lost["walks"], lost["failed"]) == (3, False, 1)
+    assert lost["mean_velocity"] == pytest.approx(3 * 0.05 / 5)
+
+
+def test_episodes_to_walking_and_success_follow_the_best_gait_so_far():
+    slow = gait_validation([_episode(True, 0.02)] * 5)
+    fast = gait_validation([_episode(True, 0.06)] * 5)
+    falls = gait_validation([_episode(False, 0.06, fell=True)] * 5)
+    out = run_outcome([(9, None), (18, falls), (27, slow), (36, fast)], cpg_velocity=0.05)
+    assert out["episodes_to_walking"] == 27 and out["success"] and out["best_velocity"] == 0.06
+    out = run_outcome([(9, fast), (18, slow)], cpg_velocity=0.05)  # walks, but slower than the CPG
+    assert out["episodes_to_walking"] == 9 and not out["success"]
+    out = run_outcome([(9, falls)], cpg_velocity=0.01)  # fast but falling is no success
+    assert out["episodes_to_walking"] is None and not out["success"]
 
 
 def test_cpg_params_keep_the_stride_duration():
@@ -40,7 +100,14 @@ def test_cpg_params_keep_the_stride_duration():
 
 @pytest.mark.parametrize("args, word", [(["--seeds", "0"], "--seeds"), (["--budget", "-1"], "--budget"),
                                         (["--methods", "gp,nope"], "--methods"),
-                                        (["--screen", "20"], "--screen")])
+                                        (["--screen", "20"], "--screen"), (["--episodes", "0"], "--episodes"),
+                                        (["--validation-episodes", "0"], "--validation-episodes"),
+                                        (["--validation-seed", "-1"], "--validation-seed"),
+                                        # a bench this small would end in seconds were the seed let through
+                                        (["--seeds", "3", "--validation-seed", "2", "--budget", "1", "--duration",
+                                          "0.5", "--validation", "0.5", "--validation-episodes", "1", "--methods",
+                                          "cma-cpg", "--starts", "cpg", "--workers", "0"], "--validation-seed"),
+                                        (["--episodes", "two"], "--episodes")])
 def test_bad_options_are_one_line_errors(args, word, capsys):
     assert main(["bench", "search", *args]) == 2
     err = capsys.readouterr().err
@@ -48,10 +115,13 @@ def test_bad_options_are_one_line_errors(args, word, capsys):
 
 
 def test_json_output(tmp_path, capsys):
-    code = main(["bench", "search", "--seeds", "1", "--budget", "2", "--duration", "1.5", "--validation", "1.5",
-                 "--methods", "cma-cpg", "--starts", "cpg", "--workers", "0", "--json", "--out", str(tmp_path)])
+    code = main(["bench", "search", "--seeds", "1", "--budget", "2", "--duration", "1.5", "--episodes", "1",
+                 "--validation", "1.5", "--validation-episodes", "2", "--methods", "cma-cpg", "--starts", "cpg",
+                 "--workers", "0", "--json", "--out", str(tmp_path)])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
     assert data["summary"]["cma-cpg/cpg"]["seeds"] == 1 and "trace" not in data["runs"][0]
-    assert "--budget 2" in (tmp_path / "README.md").read_text()
+    assert data["config"]["validation_seed"] == 1000 and len(data["validation_worlds"]) == 2
+    readme = (tmp_path / "README.md").read_text()
+    assert "--budget 2" in readme and "--episodes 1" in readme and "--validation-episodes 2" in readme
     assert json.loads((tmp_path / "search.json").read_text())["runs"][0]["trace"]

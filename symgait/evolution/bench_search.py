@@ -1,4 +1,4 @@
-"""``symgait bench search``: search methods compared at one episode budget.
+"""``symgait bench search``: search methods compared at one episode budget, on randomised worlds.
 
 Methods (each from scratch and seeded with the hand-tuned CPG, ``symgait.walking.BASELINE``):
 
@@ -9,18 +9,34 @@ Methods (each from scratch and seeded with the hand-tuned CPG, ``symgait.walking
 * ``cma-cpg``: the parametric peer, CMA-ES (``cmaes``) on the CPG's seven parameters with the stride
   duration fixed; from scratch its mean starts at a random point of the parameter box.
 
-Every method trains on flat ground with episodes of ``duration`` seconds and stops at the first
-generation that reaches ``budget`` episodes (a screen episode counts its share of a full one, see
-``symgait.evolution._screening``). After every generation the best gait so far is noted; once all
-runs are done, each distinct one is validated on a 30 s flat episode (validation episodes are a
-measurement and not part of any budget). Per method:
+Training: run seed s of every method scores each genome on ``episodes`` (K) randomised flat worlds
+drawn from s (``episode_seed(s, 0, k)``, k < K; one world overfits: a gait trained on one walks it and
+falls in most others), with episodes of ``duration`` seconds and the task's early-stop rule, and stops
+at the first generation that reaches ``budget`` episodes (K per full evaluation; a screen episode
+counts its share of one, see ``symgait.evolution._screening``). After every generation the best gait
+so far is noted.
 
-* ``success_rate``: seeds whose final best gait walks the validation episode without falling at
-  >= the hand-tuned CPG's velocity (measured in the same validation episode);
-* ``median_best_velocity``: of the final best gaits in validation, a gait that falls counting 0
-  (the per-run list keeps its velocity up to the fall);
+Validation (a measurement, in no budget): once all runs are done, each distinct noted gait is run on
+the same ``validation_episodes`` (N) held-out randomised 30 s flat worlds, ``episode_seed(
+validation_seed, 0, k)`` for k < N, where ``validation_seed`` is no training run's seed; every episode
+runs its whole length (no early stop), as ``symgait study rates`` measures. The hand-tuned CPG is
+validated on the same N worlds. Per gait: the worlds it walks (``symgait.walking.walked``: valid, no
+fall, >= 1 cm/s) out of N with their 95 % Wilson interval, and its mean velocity over the N worlds, a
+fallen episode counting its velocity up to the fall (an invalid or lost one 0). A gait walks when it
+walks at least ``WALKS_RATE`` (80 %) of the N worlds. To keep validation affordable, a noted gait that
+fell in any of its training episodes is not validated (and counts as not walking) unless it is its
+run's final best. Per method and start:
+
+* ``success_rate``: seeds whose final best gait walks (>= 80 % of the N worlds) at a mean velocity
+  >= the CPG's mean velocity over the same worlds, with its Wilson interval over the seeds;
+* ``median_best_velocity``: of the final best gaits' mean validation velocities;
+* ``walked``: per seed, the worlds the final best gait walks out of N, and the pooled rate over the
+  seeds with its interval;
 * ``episodes_to_walking``: per seed, the episodes spent when the best gait so far first walked
-  (>= 1 cm/s, no fall, in validation); None if it never did; the median over the seeds that did.
+  >= 80 % of the N worlds; None if it never did; the median over the seeds that did.
+
+Every evaluation, training and validation, goes through the one evaluator, and every episode is
+drawn from its own seed, so the bench is bit-identical for any number of workers.
 """
 
 from __future__ import annotations
@@ -31,18 +47,20 @@ import time
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
+import sympy
 
 from symgait.evaluation import EvalFailure, make_evaluator
 from symgait.gp import FAILED, GPEngine, Score, evolve
 from symgait.gp._tuning import ConstantTuner
-from symgait.walking import (BASELINE, WALKING_VELOCITY, CPGParams, GaitSpec, baseline_spec, gait_from_formulas,
-                             genome_from_gait, make_task)
+from symgait.walking import (BASELINE, WALKING_VELOCITY, WALKS_RATE, CPGParams, FormulaController, GaitSpec,
+                             baseline_spec, gait_from_formulas, genome_from_gait, make_task, walked, wilson_interval)
 
-from ._fitness import evaluate_gait
+from ._fitness import _simulation, evaluate_gait
 from ._screening import ScreenedMap
 from ._settings import settings_from_preset
 
-__all__ = ["SearchBenchConfig", "bench_search", "search_markdown", "METHODS", "STARTS", "CPG_BOUNDS"]
+__all__ = ["SearchBenchConfig", "SearchBenchError", "bench_search", "search_markdown", "gait_validation",
+           "run_outcome", "validation_task", "cma_task", "METHODS", "STARTS", "CPG_BOUNDS"]
 
 METHODS = ("gp", "gp-plain", "cma-cpg")
 STARTS = ("scratch", "cpg")
@@ -51,12 +69,23 @@ CPG_BOUNDS = {"crouch": (0.0, 0.8), "lean": (-0.2, 0.3), "balance": (0.0, 0.4), 
               "flexion_phase": (0.0, 2 * math.pi), "compass": (0.0, 0.3), "compass_phase": (0.0, 2 * math.pi)}
 
 
+class SearchBenchError(RuntimeError):
+    """The bench cannot compare: the hand-tuned CPG's validation was lost to the machine."""
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 @dataclass(frozen=True)
 class SearchBenchConfig:
     seeds: int = 3
     budget: float = 300.0
     duration: float = 10.0
+    episodes: int = 3               # K randomised training worlds per condition, from the run's seed
     validation: float = 30.0
+    validation_episodes: int = 10   # N held-out randomised worlds every gait is validated on
+    validation_seed: int = 1000     # the run seed they are drawn from: no training run's (0..seeds-1)
     population: int = 16
     screen: float | None = None  # None: a third of the episode
     cma_sigma: float = 0.15      # of the peer, in units of each parameter's range
@@ -67,9 +96,15 @@ class SearchBenchConfig:
     def __post_init__(self):
         object.__setattr__(self, "methods", tuple(self.methods))
         object.__setattr__(self, "starts", tuple(self.starts))
-        for name, value, low in (("seeds", self.seeds, 1), ("population", self.population, 2)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"--{name} must be an integer >= {low}, got {value!r}")
+        for name, low, high in (("seeds", 1, None), ("population", 2, None), ("episodes", 1, 1000),
+                                ("validation_episodes", 1, 1000), ("validation_seed", 0, None)):
+            value = getattr(self, name)
+            if not _is_int(value) or value < low or (high is not None and value > high):
+                within = f">= {low}" if high is None else f"in {low}..{high}"
+                raise ValueError(f"--{name.replace('_', '-')} must be an integer {within}, got {value!r}")
+        if self.validation_seed < self.seeds:
+            raise ValueError(f"--validation-seed {self.validation_seed} is a training seed (0..{self.seeds - 1}): "
+                             f"the held-out worlds must come from a seed no run trains on, e.g. >= {self.seeds}")
         for name in ("budget", "duration", "validation", "cma_sigma"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -84,6 +119,12 @@ class SearchBenchConfig:
     @property
     def screen_seconds(self) -> float:
         return self.screen if self.screen is not None else self.duration / 3
+
+
+def validation_task(config: SearchBenchConfig):
+    """The held-out worlds: N randomised flat worlds of the validation seed, whole episodes."""
+    return make_task("flat", duration=config.validation, episodes=config.validation_episodes,
+                     world_seed=config.validation_seed, early_stop=None)
 
 
 # -- what the workers run ---------------------------------------------------------------------------
@@ -104,8 +145,8 @@ class CPGFitness:
         return fitness, metrics
 
 
-class Validate:
-    """(formulas, posture, stride duration) -> the gait's metrics on the validation episode.
+class ValidationEpisode:
+    """(formulas, posture, stride duration, k) -> the gait's episode in held-out world k, as plain data.
 
     Plain data, not a GaitSpec: a spec's read-only mappings do not pickle to the workers.
     """
@@ -114,12 +155,24 @@ class Validate:
         self.task = task
 
     def __call__(self, item):
-        formulas, posture, stride = item
-        return evaluate_gait(self.task, GaitSpec(formulas=formulas, posture=posture, stride_duration=stride))[1]
+        formulas, posture, stride, k = item
+        controller = FormulaController(GaitSpec(formulas=formulas, posture=posture, stride_duration=stride))
+        seed = self.task.episode_seeds(0)[k]
+        r = _simulation(self.task.world_configs()[0]).run(controller, self.task.duration, record=False, seed=seed)
+        velocity = float(r.velocity) if r.velocity is not None and math.isfinite(r.velocity) else 0.0
+        return {"seed": seed, "walked": walked(r), "fell": bool(r.fell), "invalid": r.invalid or None,
+                "velocity": 0.0 if r.invalid else velocity,
+                "fall_time": None if r.fall_time is None else float(r.fall_time)}
 
 
 def _plain_spec(spec) -> tuple:
     return dict(spec.formulas), dict(spec.posture), float(spec.stride_duration)
+
+
+def _gait_key(spec) -> str:
+    # srepr keeps every digit of a constant: two gaits that print alike but differ are two gaits
+    return repr(sorted((d, sympy.srepr(e)) for d, e in spec.formulas.items())) + repr(sorted(spec.posture.items())) \
+        + repr(float(spec.stride_duration))
 
 
 def _mapper(evaluator):
@@ -127,6 +180,13 @@ def _mapper(evaluator):
         out = evaluator.map(fn, list(items))
         return [Score(FAILED, {"error": r.reason}) if isinstance(r, EvalFailure) else r for r in out]
     return run
+
+
+def _fell_in_training(metrics) -> bool:
+    """Fell (or blew up) in any of its training episodes; metrics of a lost evaluation count as a fall."""
+    if not isinstance(metrics, dict) or "fell" not in metrics:
+        return True
+    return bool(metrics.get("falls", metrics["fell"])) or bool(metrics.get("invalid"))
 
 
 # -- the methods ------------------------------------------------------------------------------------
@@ -144,27 +204,29 @@ def _gp_config(gp, plain: bool):
 def _run_gp(config: SearchBenchConfig, seed: int, start: str, plain: bool, run_map) -> tuple[list, dict]:
     settings = settings_from_preset("flat", population=config.population, duration=config.duration,
                                     budget=config.budget, seed=seed, seed_gait="baseline" if start == "cpg" else None,
-                                    screen=None if plain else config.screen_seconds, tune=not plain)
+                                    screen=None if plain else config.screen_seconds, tune=not plain,
+                                    episodes=config.episodes)
     gp = _gp_config(settings.gp, plain)
     task = settings.task
     initial = [genome_from_gait(task, baseline_spec())] if start == "cpg" else []
     tuner = None if settings.tuning is None else ConstantTuner(config=settings.tuning, seed=seed)
     engine = GPEngine(config=gp, seed=seed, initial=initial, tuner=tuner)
     evaluate = ScreenedMap(run_map, task, settings.screen) if settings.screen else run_map
-    trace = []  # (episodes spent, best gait so far)
+    trace = []  # (episodes spent, best gait so far, fell in a training episode)
 
     def note(eng, stats):
         best = eng.best
         if best is not None:
             spec = gait_from_formulas(task, [best.genome[d] for d in task.evolved_dofs])
-            trace.append((eng.cost, spec, bool(best.metrics.get("fell", True))))
+            trace.append((eng.cost, spec, _fell_in_training(best.metrics)))
 
     from symgait.evolution._fitness import GaitFitness
 
     evolve(GaitFitness(task), generations=settings.generations, engine=engine, evaluator=evaluate,
            callback=note, budget=config.budget)
     best = engine.best
-    info = {"episodes": engine.cost, "generations": engine.generation,
+    info = {"episodes": engine.cost, "generations": engine.generation, "world_seed": task.world_seed,
+            "training_worlds": task.episodes,
             "training_fitness": None if best is None else best.fitness,
             "formulas": None if best is None else {d: str(best.genome[d]) for d in task.evolved_dofs},
             "tuned": sum(s.tuned for s in engine.history),
@@ -180,11 +242,16 @@ def _box() -> tuple[np.ndarray, np.ndarray]:
     return np.minimum(lo, cpg - margin), np.maximum(hi, cpg + margin)
 
 
+def cma_task(config: SearchBenchConfig, seed: int):
+    """The peer's training task: the GP's worlds (K from the run's seed) with the CPG's posture and stride."""
+    return make_task("flat", duration=config.duration, posture=dict(baseline_spec().posture),
+                     stride_duration=BASELINE.stride_duration, episodes=config.episodes, world_seed=seed)
+
+
 def _run_cma(config: SearchBenchConfig, seed: int, start: str, run_map) -> tuple[list, dict]:
     from cmaes import CMA
 
-    task = make_task("flat", duration=config.duration, posture=dict(baseline_spec().posture),
-                     stride_duration=BASELINE.stride_duration)
+    task = cma_task(config, seed)
     lo, hi = _box()
     if start == "cpg":
         u0 = (np.array([getattr(BASELINE, n) for n in CPG_BOUNDS]) - lo) / (hi - lo)
@@ -200,15 +267,17 @@ def _run_cma(config: SearchBenchConfig, seed: int, start: str, run_map) -> tuple
         fits = []
         for x, s in zip(xs, scores):
             f = float(s[0]) if math.isfinite(float(s[0])) else -1e6
-            spent += float(s[1].get("cost", 1.0))
+            spent += float(s[1].get("cost", task.episodes))
             fits.append(f)
             if f > best[0]:
-                best = (f, x, bool(s[1].get("fell", True)))
+                best = (f, x, _fell_in_training(s[1]))
         cma.tell([(u, -f) for u, f in zip(us, fits)])
         trace.append((spent, baseline_spec(cpg_params(best[1])), best[2]))
     params = cpg_params(best[1])
-    info = {"episodes": spent, "generations": len(trace), "training_fitness": best[0],
-            "params": {n: round(getattr(params, n), 4) for n in CPG_BOUNDS}}
+    info = {"episodes": spent, "generations": len(trace), "world_seed": task.world_seed,
+            "training_worlds": task.episodes, "training_fitness": best[0],
+            "params": {n: round(getattr(params, n), 4) for n in CPG_BOUNDS},
+            "x": [float(v) for v in best[1]]}  # the exact parameters, in CPG_BOUNDS order
     return trace, info
 
 
@@ -217,14 +286,17 @@ def _run_cma(config: SearchBenchConfig, seed: int, start: str, run_map) -> tuple
 def bench_search(config: SearchBenchConfig, *, log=None) -> dict:
     """Run every method x start x seed; the per-method summary and every run (see the module docstring)."""
     t0 = time.perf_counter()
-    evaluator = make_evaluator(workers=config.workers, timeout=60.0 + 20.0 * max(config.duration, config.validation))
+    timeout = 60.0 + 20.0 * max(config.duration * config.episodes, config.validation)
+    evaluator = make_evaluator(workers=config.workers, timeout=timeout)
     run_map = _mapper(evaluator)
-    validation = make_task("flat", duration=config.validation)
+    vtask = validation_task(config)
     try:
-        (cpg,) = run_map(Validate(validation), [_plain_spec(baseline_spec())])
-        if not isinstance(cpg, dict):
-            raise RuntimeError(f"the hand-tuned CPG's validation episode failed: {cpg[1].get('error')}")
-        cpg_velocity = float(cpg.get("velocity") or 0.0)
+        # The reference first: a CPG that cannot be validated ends the bench before any training.
+        validated = {}
+        cpg = _validate_specs([baseline_spec()], run_map, vtask, validated)[0]
+        if cpg["failed"]:
+            raise SearchBenchError(f"{cpg['failed']} of the hand-tuned CPG's {cpg['episodes']} validation episodes "
+                               "were lost to the machine; see the evaluator's errors")
         runs = []
         for method in config.methods:
             for start in config.starts:
@@ -239,82 +311,126 @@ def bench_search(config: SearchBenchConfig, *, log=None) -> dict:
                     if log:
                         log(f"{method} {start} seed {seed}: {info['episodes']:.0f} episodes, "
                             f"{time.perf_counter() - t:.0f} s")
-        _validate(runs, run_map, validation, cpg_velocity)
+        _validate(runs, run_map, vtask, validated, cpg)
     finally:
         evaluator.close()
     summary = {}
     for method in config.methods:
         for start in config.starts:
             mine = [r for r in runs if r["method"] == method and r["start"] == start]
-            walked = [r["episodes_to_walking"] for r in mine if r["episodes_to_walking"] is not None]
+            to_walk = [r["episodes_to_walking"] for r in mine if r["episodes_to_walking"] is not None]
+            successes = sum(r["success"] for r in mine)
+            pooled = sum(r["best"]["walked"] for r in mine), sum(r["best"]["episodes"] for r in mine)
             summary[f"{method}/{start}"] = {
                 "seeds": len(mine),
-                "success_rate": sum(r["success"] for r in mine) / len(mine),
-                "median_best_velocity": statistics.median(0.0 if r["best_fell"] else r["best_velocity"]
-                                                          for r in mine),
-                "walking_seeds": len(walked),
-                "median_episodes_to_walking": statistics.median(walked) if walked else None,
+                "success_rate": successes / len(mine),
+                "success_interval": list(wilson_interval(successes, len(mine))),
+                "median_best_velocity": statistics.median(r["best"]["mean_velocity"] for r in mine),
+                "walked": [r["best"]["walked"] for r in mine],
+                "pooled_rate": pooled[0] / pooled[1] if pooled[1] else 0.0,
+                "pooled_interval": list(wilson_interval(*pooled)),
+                "walking_seeds": len(to_walk),
+                "median_episodes_to_walking": statistics.median(to_walk) if to_walk else None,
                 "median_episodes": statistics.median(r["episodes"] for r in mine)}
-    return {"config": asdict(config), "screen_seconds": config.screen_seconds,
-            "cpg_velocity": cpg_velocity, "summary": summary, "runs": runs,
-            "wall_seconds": time.perf_counter() - t0}
+    return {"config": asdict(config), "screen_seconds": config.screen_seconds, "model": vtask.sim_model,
+            "training_worlds": config.episodes, "validation_worlds": list(vtask.episode_seeds(0)),
+            "criterion": (f"a gait walks when it walks >= {WALKS_RATE:.0%} of the {config.validation_episodes} "
+                          f"held-out worlds (no fall, >= {WALKING_VELOCITY} m/s); mean velocity over the "
+                          "worlds, a fallen episode's up to its fall"),
+            "cpg": cpg, "summary": summary, "runs": runs, "wall_seconds": time.perf_counter() - t0}
 
 
-def _validate(runs: list, run_map, task, cpg_velocity: float) -> None:
-    """Validate each distinct best-so-far gait once; fill in success, velocity, episodes to walking.
+def gait_validation(episodes: list) -> dict:
+    """A gait's held-out episodes (ValidationEpisode rows; anything else is a lost one) as its rate."""
+    rows = [e if isinstance(e, dict) else {"walked": False, "fell": False, "velocity": 0.0, "lost": True}
+            for e in episodes]
+    n, k = len(rows), sum(bool(e["walked"]) for e in rows)
+    lo, hi = wilson_interval(k, n)
+    return {"walked": k, "episodes": n, "rate": k / n if n else 0.0, "interval": [lo, hi],
+            "walks": n > 0 and k / n >= WALKS_RATE, "falls": sum(bool(e["fell"]) for e in rows),
+            "failed": sum(bool(e.get("lost")) for e in rows),
+            "mean_velocity": sum(float(e["velocity"]) for e in rows) / n if n else 0.0}
 
-    A gait that fell in its training episode is validated only if it is a run's final best: on a
-    deterministic simulation the validation's first seconds are the training episode, so it falls again
-    (with randomised episodes this skips a few that might not).
-    """
-    specs, index = [], {}
+
+def run_outcome(checks: list, cpg_velocity: float) -> dict:
+    """A run's outcome from its trace, ``[(episodes spent, gait_validation or None if skipped)]``."""
+    first = next((spent for spent, v in checks if v is not None and v["walks"]), None)
+    final = checks[-1][1] if checks and checks[-1][1] is not None else gait_validation([])
+    return {"best": final, "best_velocity": final["mean_velocity"], "episodes_to_walking": first,
+            "success": bool(final["walks"] and final["mean_velocity"] >= cpg_velocity)}
+
+
+def _validate_specs(specs: list, run_map, task, validated: dict) -> list:
+    """gait_validation of every spec on the task's N worlds, each distinct gait run once (``validated``)."""
+    todo = []
+    for spec in specs:
+        key = _gait_key(spec)
+        if key not in validated and key not in {k for k, _ in todo}:
+            todo.append((key, spec))
+    n = task.episodes
+    rows = run_map(ValidationEpisode(task), [(*_plain_spec(s), k) for _, s in todo for k in range(n)])
+    for i, (key, _) in enumerate(todo):
+        validated[key] = gait_validation(rows[i * n:(i + 1) * n])
+    return [validated[_gait_key(s)] for s in specs]
+
+
+def _validate(runs: list, run_map, task, validated: dict, cpg: dict) -> None:
+    """Validate the runs' noted gaits (those that fell in training only if final); fill in the outcomes."""
+    wanted = [spec for r in runs for i, (_, spec, fell) in enumerate(r["trace"])
+              if not fell or i == len(r["trace"]) - 1]
+    _validate_specs(wanted, run_map, task, validated)
     for r in runs:
-        keys = []
-        for i, (_, spec, fell) in enumerate(r["trace"]):
-            key = repr(sorted((d, str(e)) for d, e in spec.formulas.items())) + repr(sorted(spec.posture.items()))
-            if fell and i < len(r["trace"]) - 1:
-                key = None
-            elif key not in index:
-                index[key] = len(specs)
-                specs.append(spec)
-            keys.append(key)
-        r["_keys"] = keys
-    metrics = run_map(Validate(task), [_plain_spec(s) for s in specs])
-    for r in runs:
-        checks = []
-        for (spent, _, _), key in zip(r["trace"], r.pop("_keys")):
-            m = metrics[index[key]] if key is not None else {"fell": True}
-            m = m if isinstance(m, dict) else {}
-            v = float(m.get("velocity") or 0.0)
-            checks.append((spent, v, bool(m.get("fell", True)) or bool(m.get("invalid"))))
-        first = next((spent for spent, v, fell in checks if not fell and v >= WALKING_VELOCITY), None)
-        final = checks[-1] if checks else (0.0, 0.0, True)
-        r.update(best_velocity=final[1], best_fell=final[2], episodes_to_walking=first,
-                 success=(not final[2]) and final[1] >= cpg_velocity)
-        r["trace"] = [{"episodes": spent, "velocity": v, "fell": fell} for spent, v, fell in checks]
+        checks, last = [], len(r["trace"]) - 1
+        for i, (spent, spec, fell) in enumerate(r["trace"]):
+            checks.append((spent, None if fell and i < last else validated[_gait_key(spec)]))
+        r.update(run_outcome(checks, cpg["mean_velocity"]))
+        r["trace"] = [{"episodes": spent, "fell_in_training": fell,
+                       "walked": None if v is None else v["walked"],
+                       "mean_velocity": None if v is None else v["mean_velocity"]}
+                      for (spent, _, fell), (_, v) in zip(r["trace"], checks)]
+
+
+def _rate(v: dict) -> str:
+    return f"{v['walked']}/{v['episodes']} ({v['interval'][0]:.2f}-{v['interval'][1]:.2f})"
 
 
 def search_markdown(result: dict, command: str) -> str:
-    """The summary as a markdown table, with the command that made it."""
-    c = result["config"]
+    """The summary as markdown tables, with the command that made it."""
+    c, cpg = result["config"], result["cpg"]
+    n = c["validation_episodes"]
     lines = [f"Command: `{command}`\n",
-             f"Seeds 0..{c['seeds'] - 1}, budget {c['budget']:g} episodes of {c['duration']:g} s (screen "
-             f"{result['screen_seconds']:g} s), population {c['population']}, validation {c['validation']:g} s on "
-             f"flat ground; the hand-tuned CPG validates at {result['cpg_velocity']:.4f} m/s. "
+             f"Model `{result['model']}`. Seeds 0..{c['seeds'] - 1}; run seed s trains every method on "
+             f"K = {c['episodes']} randomised flat worlds drawn from s, episodes of {c['duration']:g} s, budget "
+             f"{c['budget']:g} episodes (screen {result['screen_seconds']:g} s), population {c['population']}. "
+             f"Validation: the same N = {n} held-out randomised {c['validation']:g} s flat worlds for every gait "
+             f"(validation seed {c['validation_seed']}, whole episodes); a gait walks when it walks "
+             f">= {WALKS_RATE:.0%} of them (no fall, >= {WALKING_VELOCITY} m/s); mean velocity over the N worlds, "
+             f"a fallen episode's velocity up to its fall. Success: the final best gait walks at a mean velocity "
+             f">= the hand-tuned CPG's, which walks {_rate(cpg)} of the worlds at {cpg['mean_velocity']:.4f} m/s. "
              f"Wall time {result['wall_seconds'] / 60:.0f} min.\n",
-             "| method | start | success rate | median best velocity (m/s) | seeds that walked | "
-             "median episodes to walking | median episodes used |",
-             "|---|---|---|---|---|---|---|"]
+             f"| method | start | success rate (95 % interval) | median best velocity (m/s) | final gaits' worlds "
+             f"walked (of {n}, per seed) | pooled rate (95 % interval) | seeds that walked | median episodes to "
+             "walking | median episodes used |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name, s in result["summary"].items():
         method, start = name.split("/")
         to_walk = "-" if s["median_episodes_to_walking"] is None else f"{s['median_episodes_to_walking']:.0f}"
-        lines.append(f"| {method} | {start} | {s['success_rate']:.2f} | {s['median_best_velocity']:.4f} | "
-                     f"{s['walking_seeds']}/{s['seeds']} | {to_walk} | {s['median_episodes']:.0f} |")
-    lines.append("\nPer run (best gait in validation):\n")
-    lines.append("| method | start | seed | episodes | velocity (m/s) | fell | episodes to walking |")
-    lines.append("|---|---|---|---|---|---|---|")
+        lo, hi = s["success_interval"]
+        plo, phi = s["pooled_interval"]
+        lines.append(f"| {method} | {start} | {s['success_rate']:.2f} ({lo:.2f}-{hi:.2f}) | "
+                     f"{s['median_best_velocity']:.4f} | {', '.join(map(str, s['walked']))} | "
+                     f"{s['pooled_rate']:.2f} ({plo:.2f}-{phi:.2f}) | {s['walking_seeds']}/{s['seeds']} | "
+                     f"{to_walk} | {s['median_episodes']:.0f} |")
+    lines.append(f"\nPer run (its final best gait on the {n} held-out worlds):\n")
+    lines.append("| method | start | seed | episodes | worlds walked (95 % interval) | mean velocity (m/s) | falls | "
+                 "success | episodes to walking |")
+    lines.append("|---|---|---|---|---|---|---|---|---|")
     for r in result["runs"]:
         to_walk = "-" if r["episodes_to_walking"] is None else f"{r['episodes_to_walking']:.0f}"
-        lines.append(f"| {r['method']} | {r['start']} | {r['seed']} | {r['episodes']:.0f} | "
-                     f"{r['best_velocity']:.4f} | {'yes' if r['best_fell'] else 'no'} | {to_walk} |")
+        b = r["best"]
+        lines.append(f"| {r['method']} | {r['start']} | {r['seed']} | {r['episodes']:.0f} | {_rate(b)} | "
+                     f"{b['mean_velocity']:.4f} | {b['falls']}/{b['episodes']} | {'yes' if r['success'] else 'no'} | "
+                     f"{to_walk} |")
+    lines.append(f"| CPG (hand-tuned) | - | - | - | {_rate(cpg)} | {cpg['mean_velocity']:.4f} | "
+                 f"{cpg['falls']}/{cpg['episodes']} | - | - |")
     return "\n".join(lines) + "\n"
