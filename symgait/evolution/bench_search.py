@@ -25,7 +25,7 @@ fall, >= 1 cm/s) out of N with their 95 % Wilson interval, and its mean velocity
 fallen episode counting its velocity up to the fall (an invalid or lost one 0). A gait walks when it
 walks at least ``WALKS_RATE`` (80 %) of the N worlds. To keep validation affordable, a noted gait that
 fell in any of its training episodes is not validated (and counts as not walking) unless it is its
-run's final best. Per method and start:
+run's final best (one the early-stop rule ended in training is validated). Per method and start:
 
 * ``success_rate``: seeds whose final best gait walks (>= 80 % of the N worlds) at a mean velocity
   >= the CPG's mean velocity over the same worlds, with its Wilson interval over the seeds;
@@ -405,7 +405,8 @@ def search_markdown(result: dict, command: str) -> str:
              f"Validation: the same N = {n} held-out randomised {c['validation']:g} s flat worlds for every gait "
              f"(validation seed {c['validation_seed']}, whole episodes); a gait walks when it walks "
              f">= {WALKS_RATE:.0%} of them (no fall, >= {WALKING_VELOCITY} m/s); mean velocity over the N worlds, "
-             f"a fallen episode's velocity up to its fall. Success: the final best gait walks at a mean velocity "
+             f"a fallen episode's velocity up to its fall (a gait that lunges and falls can show a high one: read it "
+             f"beside the worlds walked). Success: the final best gait walks at a mean velocity "
              f">= the hand-tuned CPG's, which walks {_rate(cpg)} of the worlds at {cpg['mean_velocity']:.4f} m/s. "
              f"Wall time {result['wall_seconds'] / 60:.0f} min.\n",
              f"| method | start | success rate (95 % interval) | median best velocity (m/s) | final gaits' worlds "
