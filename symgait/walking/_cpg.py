@@ -78,28 +78,39 @@ VELOCITY_SERVO_BASELINE = CPGParams(
 )
 
 # The CPG of the MX-28 motor model, re-tuned from the one above (results/cpg_tuning/: the scripts, their
-# seeds and every iteration's best). The stride duration is kept, so that every gait of the study is
-# compared at the same stride. The old CPG falls within 4 s: its crouch sags on the compliant P-only
-# servos and the torso leans back 0.1 rad. How the values were found:
-#   crouch 0.48, lean 0.30 rad  a coarse grid, then CMA-ES (stages 1-3 of tune_cpg.py, on randomised
-#                               worlds): a deeper crouch and a forward lean of the hip pitch, as the
-#                               ROBOTIS walking module's 13 degree hip-pitch offset does on the real
-#                               robot, hold the torso over the soles while the servos sag;
-#   balance 0.18, flexion 0.30, compass 0.20, flexion_phase 1.75 rad
-#                               a 16-point grid (results/cpg_tuning/grid.py) around the CMA-ES best,
-#                               whose knee flexion of 0.1 rad never lifted a foot: three times the old
-#                               flexion and more sway and swing move the compliant joints enough to walk;
-#   compass_phase 1.70 rad      CMA-ES stage 2.
-# Measured (symgait simulate --controller baseline --episodes 10 --duration 30): see results/rates.
+# seeds, every candidate's score and the held-out result). The old CPG falls within 4 s: its crouch sags
+# on the compliant P-only servos and the torso leans back 0.1 rad. How the values were found:
+#   stride_duration 1.543 s  kept, so that every gait of the study is compared at the same stride;
+#   the other seven          CMA-ES (the cmaes library; tune_cpg.py stages 5 and 6) on 10 randomised 20 s
+#                            worlds of run seed 12, scored by the mean and the worst three worlds, with a
+#                            cost for going under 0.04 m/s; of its five best, this one walked the most of
+#                            10 randomised 30 s worlds of seed 13 (10 of 10): stage 6's candidate (1, 4)
+#                            in stage6.jsonl, at full precision (0.01 rad more sway with 0.02 rad less
+#                            flexion fell in 10 of 10 worlds in stage 5). Its start, the interim CPG
+#                            (crouch 0.48, lean 0.3, balance 0.18, flexion 0.3, flexion_phase 1.75, compass
+#                            0.2, compass_phase 1.70; 7 of 10 held-out worlds), came from a coarse grid,
+#                            CMA-ES on 3-4 worlds (stages 1-3) and a 16-point grid (grid.py). Each value:
+#   crouch 0.478 rad         a deep crouch, as the interim's: lowers the hip so the sagging servos keep the
+#                            torso over the soles;
+#   lean 0.353 rad           more forward hip pitch than the interim's 0.3 (the ROBOTIS walking module
+#                            offsets hip pitch by 13 degrees on the real robot for the same reason);
+#   balance 0.160 rad        less sway than the interim's 0.18 (candidates of stages 5-6 with over 0.19 rad
+#                            fell in 72 % of their worlds);
+#   flexion 0.322 rad        more knee flexion than the interim's 0.3 (under 0.29 rad: 95 % fell);
+#   flexion_phase 1.784 rad  the bell's peak just after the sway's (pi/2), as in the old CPG;
+#   compass 0.194, compass_phase 1.767 rad  the interim's swing, its peak 0.07 rad earlier in the stride.
+# The held-out worlds (symgait simulate's seed 0) chose nothing after the interim CPG. It shuffles: its
+# soles clear 2.2 mm at most there. Measured (symgait simulate --controller baseline --episodes 10
+# --duration 30): results/cpg_tuning/README.md.
 BASELINE = CPGParams(
     stride_duration=1.543,
-    crouch=0.48,
-    lean=0.3,
-    balance=0.18,
-    flexion=0.3,
-    flexion_phase=1.75,
-    compass=0.2,
-    compass_phase=1.70,
+    crouch=0.4781138475283504,
+    lean=0.35284234682827914,
+    balance=0.16040135805577227,
+    flexion=0.32246911893232677,
+    flexion_phase=1.7843887661975992,
+    compass=0.1937904199353007,
+    compass_phase=1.766744592915941,
 )
 
 
