@@ -218,7 +218,7 @@ def _variation_weights(pairs) -> dict | None:
                    "is evaluated in full.")
 @click.option("--tune", is_flag=True, help="Tune the constants of the best structures by CMA-ES (memetic GP).")
 @click.option("--episodes", type=int, default=None,
-              help="Randomised episodes per condition (default 1); their worlds are drawn from --seed.")
+              help="Randomised episodes per condition (default: the preset's, 3 for quick, 1 for the others); their worlds are drawn from --seed.")
 @click.option("--early-stop/--no-early-stop", default=None,
               help="End hopeless episodes early (no forward progress after 4 s, or 1 m sideways), "
                    "scored as a fall (default: on).")

@@ -97,13 +97,13 @@ def test_a_run_logs_what_the_rule_stopped_and_saves_the_rule(tmp_path):
     from symgait.evolution import EvaluatorOptions, load_run, settings_from_preset, start_run
 
     settings = settings_from_preset("quick", population=6, generations=2, duration=5.0, seed=1)
-    assert settings.task.early_stop == EarlyStop()
+    assert settings.task.early_stop == EarlyStop() and settings.task.episodes == 3  # the quick preset
     start_run(settings, tmp_path / "on", options=EvaluatorOptions(workers=0))
     records = [json.loads(line) for line in (tmp_path / "on" / "history.jsonl").read_text().splitlines()]
     assert len(records) == 2
     for r in records:
         assert 0 <= r["stopped_episodes"] <= r["evaluations"]
-        assert 0 < r["simulated_seconds"] <= r["planned_seconds"] == pytest.approx(5.0 * r["evaluations"])
+        assert 0 < r["simulated_seconds"] <= r["planned_seconds"] == pytest.approx(5.0 * 3 * r["evaluations"])
     assert load_run(tmp_path / "on").settings.task.early_stop == EarlyStop()
     off = settings_from_preset("quick", population=6, generations=1, duration=5.0, seed=1, early_stop=False)
     start_run(off, tmp_path / "off", options=EvaluatorOptions(workers=0))

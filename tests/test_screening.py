@@ -61,7 +61,7 @@ def test_a_genome_that_falls_in_the_screen_is_not_run_in_full():
 def test_a_run_with_screen_tuning_and_budget_logs_and_resumes_bit_identically(tmp_path):
     from symgait.evolution import load_run, resume_run, start_run
 
-    settings = settings_from_preset("quick", population=6, duration=3.0, budget=14, screen=1.5, tune=True,
+    settings = settings_from_preset("quick", population=6, duration=3.0, budget=14, screen=1.5, tune=True, episodes=1,
                                     seed=2, seed_gait="baseline")
     assert settings.generations > 1000  # the budget ends the run
     straight = start_run(settings, tmp_path / "a", options=_serial())
@@ -74,7 +74,7 @@ def test_a_run_with_screen_tuning_and_budget_logs_and_resumes_bit_identically(tm
     assert saved["budget"] == 14 and saved["screen"]["duration"] == 1.5 and saved["tuning"]["iterations"] >= 1
 
     # a run cut short (as by kill -9 after a checkpoint) resumes to the same result
-    cut = settings_from_preset("quick", population=6, duration=3.0, budget=6, screen=1.5, tune=True, seed=2,
+    cut = settings_from_preset("quick", population=6, duration=3.0, budget=6, screen=1.5, tune=True, seed=2, episodes=1,
                                seed_gait="baseline")
     start_run(cut, tmp_path / "b", options=_serial())
     run = json.loads((tmp_path / "b" / "run.json").read_text())

@@ -123,8 +123,11 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 
 
 # name -> (task name, task overrides, population, generations, feedback)
+# quick, the README's main command, scores every genome on 3 randomised worlds: trained on one world,
+# its best gait walked that world and fell in the 9 others of 10 held-out 30 s episodes; on 3, its best
+# walked 10 of 10 held-out worlds (results/main_command/).
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0}, 40, 16, False),
+    "quick": ("flat", {"duration": 12.0, "episodes": 3}, 40, 16, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),
@@ -156,7 +159,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         the budget alone ends the run.
     screen: seconds of a one-condition screen episode before the full evaluation (None: no screen).
     tune: constant tuning by CMA-ES (True: the default ``TuningConfig``, or a ``TuningConfig``).
-    episodes: randomised episodes per condition (default 1); their worlds come from the run's seed.
+    episodes: randomised episodes per condition (default: the preset's, 3 for quick, 1 for the others); their worlds come from the run's seed.
     early_stop: end hopeless episodes early by the task's rule (``symgait.walking.EarlyStop``: no
         forward progress, out of the corridor), scored as a fall then; False runs every episode whole.
     """
