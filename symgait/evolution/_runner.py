@@ -36,7 +36,7 @@ from symgait.serialize import FormatError
 from symgait.walking import FITNESS_FORMULA, genome_from_gait
 
 from ._fitness import GaitFitness
-from ._screening import ScreenedMap
+from ._screening import ScreenedMap, score_metrics
 from ._settings import EvolveSettings, SettingsError
 
 __all__ = ["EvaluatorOptions", "Progress", "start_run", "resume_run", "load_run", "RunState",
@@ -152,8 +152,8 @@ class StopLedger:
     def __call__(self, fn, genomes) -> list:
         scores = self.map_fn(fn, genomes)
         for score in scores:
-            metrics = score[1] if isinstance(score, tuple) and len(score) == 2 else None
-            if isinstance(metrics, dict) and "stops" in metrics:
+            metrics = score_metrics(score)
+            if "stops" in metrics:
                 self._sums[0] += int(metrics["stops"])
                 self._sums[1] += float(metrics.get("simulated_seconds", 0.0))
                 self._sums[2] += float(metrics.get("planned_seconds", 0.0))

@@ -25,7 +25,7 @@ from symgait.walking import WalkTask
 
 from ._fitness import GaitFitness
 
-__all__ = ["ScreenConfig", "ScreenedMap", "screen_task"]
+__all__ = ["ScreenConfig", "ScreenedMap", "screen_task", "score_metrics"]
 
 
 @dataclass(frozen=True)
@@ -96,11 +96,11 @@ class ScreenedMap:
         full = self.map_fn(fn, [genomes[i] for i in promote]) if promote else []
         out = []
         for s in screened:
-            metrics = dict(_metrics(s))
+            metrics = dict(score_metrics(s))
             metrics.update(fidelity="screen", cost=self.unit)
             out.append(type(s)(_fitness(s), metrics) if isinstance(s, Score) else Score(_fitness(s), metrics))
         for i, r in zip(promote, full):
-            metrics = dict(_metrics(r))
+            metrics = dict(score_metrics(r))
             metrics.update(fidelity="full", cost=self.unit + float(metrics.get("cost", self.task.n_conditions)),
                            screen_fitness=_fitness(screened[i]))
             out[i] = type(r)(_fitness(r), metrics) if isinstance(r, Score) else Score(_fitness(r), metrics)
@@ -117,13 +117,14 @@ def _fitness(score) -> float:
     return value if math.isfinite(value) else FAILED
 
 
-def _metrics(score) -> dict:
+def score_metrics(score) -> dict:
+    """The metrics of a score or of a (fitness, metrics) pair; {} for anything else."""
     metrics = score[1] if isinstance(score, tuple) and len(score) == 2 else None
     return metrics if isinstance(metrics, dict) else {}
 
 
 def _passed(score) -> bool:
     """Promoted: scored, stayed up, stayed valid and was not stopped early for the whole screen."""
-    m = _metrics(score)
+    m = score_metrics(score)
     return (math.isfinite(_fitness(score)) and "fell" in m and not m["fell"] and not m.get("invalid")
             and not m.get("stopped"))

@@ -191,8 +191,7 @@ class Sensors:
         self._alpha = params.tilt_tau / (params.tilt_tau + control_period)
         self._v_imu = (0.0, 0.0, 0.0)
         self._rng = None
-        self._bias = np.zeros(6)
-        self._bias_list = [0.0] * 6
+        self._bias = [0.0] * 6       # gyro x, y, z then accelerometer x, y, z, as floats
         self._noise_sd = None
         self._tilt = None            # (roll, pitch) estimate
         self._forces = [0.0] * 11    # the period's force moments (see _sum_forces)
@@ -220,10 +219,9 @@ class Sensors:
         self._rng = rng
         p = self.params
         if rng is not None:
-            self._bias = rng.uniform(-1.0, 1.0, 6) * np.array([p.gyro_bias] * 3 + [p.acc_bias] * 3)
+            self._bias = (rng.uniform(-1.0, 1.0, 6) * np.array([p.gyro_bias] * 3 + [p.acc_bias] * 3)).tolist()
         else:
-            self._bias = np.zeros(6)
-        self._bias_list = self._bias.tolist()
+            self._bias = [0.0] * 6
         self._noise_sd = ((p.gyro_noise,) * 3 + (p.acc_noise,) * 3) if (p.gyro_noise or p.acc_noise) else None
         self._tilt = None
         self._forces = [0.0] * 11
@@ -234,7 +232,7 @@ class Sensors:
         """Gyro and accelerometer as the CM-730 reads them: bias, noise, 10-bit counts."""
         # Float arithmetic on six values, in numpy's order (value + bias, + noise * sd, counts):
         # numpy's per-call overhead on 6-vectors was a sixth of an observation's cost.
-        values = [v + b for v, b in zip(true_values, self._bias_list)]
+        values = [v + b for v, b in zip(true_values, self._bias)]
         if self._noise_sd is not None and self._rng is not None:
             values = [v + z * sd for v, z, sd in zip(values, self._rng.standard_normal(6).tolist(),
                                                       self._noise_sd)]
