@@ -10,6 +10,8 @@ from dataclasses import replace
 import dartpy as dart
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from symgait.robot import JOINT_NAMES, N_JOINTS, joint_index
 from symgait.sim import (ConfigError, MX28Actuators, MX28Params, Randomization, SensorParams, Simulation,
@@ -242,3 +244,84 @@ def test_world_settings_round_trip_through_json():
     assert WorldConfig.from_dict(WorldConfig.legacy().to_dict()) == WorldConfig.legacy()
     assert config.model_version != WorldConfig.legacy().model_version
     assert N_JOINTS == 20
+
+
+# The compiled servo law (sim/_servo.c) against the numpy one, on the same skeleton state.
+_RIG_WORLD = None
+
+
+def _robot_actuators():
+    global _RIG_WORLD
+    if _RIG_WORLD is None:
+        _RIG_WORLD = Simulation(WorldConfig()).physics
+    physics = _RIG_WORLD
+    skeleton = physics.model.skeleton
+    compiled = MX28Actuators(skeleton, physics.model.dof_of_joint, PARAMS, strength=1.07, coulomb_scale=0.6)
+    numpy_law = MX28Actuators(skeleton, physics.model.dof_of_joint, PARAMS, strength=1.07, coulomb_scale=0.6,
+                              compiled=False)
+    return skeleton, compiled, numpy_law
+
+
+def _both_laws(q, omega, goal):
+    skeleton, compiled, numpy_law = _robot_actuators()
+    n = skeleton.getNumDofs()
+    logs = {law: (np.zeros((3, n)), np.zeros((2, n)), np.zeros((2, n))) for law in ("c", "numpy")}
+    out = {}
+    for name, law in (("c", compiled), ("numpy", numpy_law)):
+        q_log, force_log, duty_log = logs[name]
+        q_log[1] = q
+        skeleton.setVelocities(omega)
+        law.set_goal(goal)
+        before, after = law.bind(q_log, force_log, duty_log)
+        before(1)
+        if after is not None:
+            after(1)
+        out[name] = (law.force.copy(), law.duty.copy(), force_log[1].copy(), duty_log[1].copy(),
+                     np.asarray(skeleton.getForces()).copy())
+    return out
+
+
+def test_the_compiled_servo_law_is_built_here():
+    from symgait.sim._kernel import servo_function
+
+    assert servo_function() is not None   # a C compiler is part of the test environment
+
+
+_finite = st.floats(min_value=-4.0, max_value=4.0, allow_nan=False)
+_any = st.one_of(_finite, st.sampled_from([0.0, -0.0, math.inf, -math.inf, math.nan, 1e300]))
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+@settings(max_examples=60, deadline=None)
+@given(q=st.lists(_any, min_size=26, max_size=26), omega=st.lists(_finite, min_size=26, max_size=26),
+       goal=st.lists(_finite, min_size=26, max_size=26), ties=st.lists(st.integers(-2048, 2047), min_size=26,
+                                                                        max_size=26))
+def test_the_compiled_servo_law_gives_numpys_forces_bit_for_bit(q, omega, goal, ties):
+    resolution = 2 * math.pi / PARAMS.encoder_counts
+    q = np.array(q)
+    q[::3] = (np.array(ties[::3]) + 0.5) * resolution   # encoder readings exactly half a count apart
+    out = _both_laws(q, np.array(omega), np.array(goal))
+    for c_value, numpy_value in zip(out["c"], out["numpy"]):
+        assert c_value.tobytes() == numpy_value.tobytes()
+
+
+def test_an_episode_is_the_same_with_either_servo_law():
+    episodes = []
+    for fidelity in ("fast", "reference"):   # reference: the numpy law (and every collision box)
+        episodes.append(run_episode(baseline_controller(), WorldConfig(fidelity=fidelity), 2.0, seed=3))
+    a, b = episodes
+    assert a.distance == b.distance and a.energy == b.energy and a.peak_power == b.peak_power
+    assert a.timeseries.equals(b.timeseries)
+
+
+def test_without_a_c_compiler_the_numpy_law_runs_with_a_warning_and_the_same_result(tmp_path):
+    script = ("import warnings; warnings.simplefilter('always')\n"
+              "from symgait.sim import WorldConfig, run_episode\n"
+              "from symgait.walking import baseline_controller\n"
+              "print(run_episode(baseline_controller(), WorldConfig(), 1.0, seed=2).distance.hex())\n")
+    env = {**__import__("os").environ, "CC": "no-such-compiler-xyz", "SYMGAIT_CACHE": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "the compiled servo law is unavailable" in done.stderr and "numpy law runs instead" in done.stderr
+    expected = run_episode(baseline_controller(), WorldConfig(), 1.0, seed=2).distance.hex()
+    assert done.stdout.strip() == expected

@@ -10,17 +10,14 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import importlib.util
-import os
 import re
-import shlex
-import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from symgait import ccompile
+from symgait.ccompile import C_FLAGS, EXACT_FLAGS
 from symgait.robot import N_JOINTS
 from symgait.sim.observation import N_SENSORS
 
@@ -29,72 +26,32 @@ from ._errors import CompileError, CompilerNotFoundError, ExportError
 __all__ = ["EXACT_FLAGS", "load_controller", "load_python_controller", "load_c_controller", "CController",
            "find_compiler", "compile_shared_library", "C_FLAGS", "cache_dir"]
 
-# Flags that make the C compute exactly what the Python computes: no fused multiply-add, and no
-# compile-time folding of libm calls with constant arguments (the compiler rounds those correctly,
-# libm at run time - as Python calls it - may differ in the last bit).
-EXACT_FLAGS = ("-ffp-contract=off", *(f"-fno-builtin-{f}" for f in ("sin", "cos", "tanh", "exp", "pow", "fmod")))
-C_FLAGS = ("-std=c99", "-O2", *EXACT_FLAGS)
-_COMPILERS = ("cc", "gcc", "clang")
 _STEP_RE = re.compile(r"^unsigned\s+(\w+)_step\s*\(\s*(\w+)_state\s*\*", re.MULTILINE)
 
 
 def find_compiler() -> list[str]:
     """The C compiler command: $CC if set, else the first of cc, gcc, clang on PATH."""
-    env = os.environ.get("CC", "").strip()
-    if env:
-        command = shlex.split(env)
-        if shutil.which(command[0]) is None:
-            raise CompilerNotFoundError(f"$CC={env!r} is not an executable on PATH; set CC to a C99 "
-                                        "compiler (e.g. CC=gcc) or unset it to use cc/gcc/clang")
-        return command
-    for name in _COMPILERS:
-        path = shutil.which(name)
-        if path:
-            return [path]
-    raise CompilerNotFoundError("no C compiler found (looked for $CC, cc, gcc, clang); install one "
-                                "(e.g. apt-get install gcc) or set CC, or use the Python export (--lang python)")
+    try:
+        return ccompile.find_compiler()
+    except ccompile.CompilerNotFound as exc:
+        raise CompilerNotFoundError(f"{exc}, or use the Python export (--lang python)") from None
 
 
 def cache_dir() -> Path:
-    root = os.environ.get("SYMGAIT_CACHE")
-    base = Path(root) if root else Path.home() / ".cache" / "symgait"
-    return base / "controllers"
+    return ccompile.cache_root() / "controllers"
 
 
 def compile_shared_library(sources: list[Path], *, extra_flags: tuple[str, ...] = (),
                            cache: Path | None = None) -> Path:
     """Compile C sources (with headers beside them) to a cached shared library; return its path."""
-    compiler = find_compiler()
-    flags = [*C_FLAGS, *extra_flags, "-shared", "-fPIC"]
-    digest = hashlib.sha256()
-    digest.update("\0".join([*compiler, *flags]).encode())
-    for source in sources:
-        directory = source.parent
-        digest.update(source.read_bytes())
-        for header in sorted(directory.glob("*.h")):
-            digest.update(header.name.encode() + header.read_bytes())
-    out_dir = Path(cache) if cache is not None else cache_dir()
-    library = out_dir / f"{sources[0].stem}-{digest.hexdigest()[:20]}.so"
-    if library.is_file():
-        return library
+    find_compiler()
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(suffix=".so", dir=out_dir)
-        os.close(fd)
-    except OSError as exc:
-        raise ExportError(f"cannot create the compile cache {out_dir}: {exc}; set SYMGAIT_CACHE to a "
-                          "writable directory") from None
-    command = [*compiler, *flags, "-o", tmp_name, *map(str, sources), "-lm"]
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, timeout=300)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        os.unlink(tmp_name)
-        raise CompileError(f"running {' '.join(command)} failed: {exc}") from None
-    if result.returncode != 0:
-        os.unlink(tmp_name)
-        raise CompileError(f"compiling {', '.join(map(str, sources))} failed:\n{result.stderr.strip()}")
-    os.replace(tmp_name, library)
-    return library
+        return ccompile.compile_shared_library(sources, extra_flags=extra_flags,
+                                               cache=Path(cache) if cache is not None else cache_dir())
+    except ccompile.CompileFailed as exc:
+        raise CompileError(str(exc)) from None
+    except ccompile.CBuildError as exc:
+        raise ExportError(str(exc)) from None
 
 
 def load_python_controller(path) -> object:

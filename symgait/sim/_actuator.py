@@ -20,13 +20,16 @@ links (1e-4 kg m^2 about the joint) would be unstable at a 1 ms step. The Coulom
 smoothed below ``omega_s`` so that it does not chatter at rest (DART's own joint friction is a
 constraint per joint and costs 60 % more per step).
 
-The law is one vectorised numpy expression over the whole skeleton per step: per-joint Python
-calls would double a step's cost. ``VelocityServos`` keeps the old model (``actuator="velocity-servo"``)
+The law is one vectorised numpy expression over the whole skeleton per step (per-joint Python
+calls would double a step's cost), and the same law compiled (``_servo.c`` through ``_kernel``), which
+``bind`` uses unless the fidelity is "reference": on 26-vectors numpy's per-call overhead is the cost,
+a quarter of it. ``VelocityServos`` keeps the old model (``actuator="velocity-servo"``)
 so that old runs can be re-simulated and the two compared.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import asdict, dataclass, field
 
@@ -35,6 +38,7 @@ import numpy as np
 
 _clip = np._core.umath.clip if hasattr(np, "_core") else np.core.umath.clip  # the ufunc itself
 
+from ._kernel import ServoState, servo_function
 from ._params import check_numbers, sources
 
 __all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators"]
@@ -119,8 +123,9 @@ class MX28Actuators:
 
     name = "mx28"
 
-    def __init__(self, skeleton, dofs, params: MX28Params, *, strength=1.0, coulomb_scale=1.0):
+    def __init__(self, skeleton, dofs, params: MX28Params, *, strength=1.0, coulomb_scale=1.0, compiled=True):
         self._skeleton = skeleton
+        self._compiled = compiled
         n = skeleton.getNumDofs()
         self.dofs = np.asarray(dofs, dtype=np.intp)
         self.params = params
@@ -159,7 +164,7 @@ class MX28Actuators:
 
     def set_goal(self, goal: np.ndarray) -> None:
         """Goal positions as a skeleton-order vector (entries off ``dofs`` are ignored)."""
-        self._goal = goal
+        np.copyto(self._goal, goal)   # into the buffer the compiled law reads
 
     def measured(self, q: np.ndarray) -> np.ndarray:
         """What the encoder reads for positions q."""
@@ -193,6 +198,50 @@ class MX28Actuators:
 
     def after_step(self) -> None:
         pass
+
+    def bind(self, q_log: np.ndarray, force_log: np.ndarray, duty_log: np.ndarray):
+        """The law on an episode's logs of one control period: ``(before, after)``.
+
+        ``before(i)`` writes physics step i's forces from the positions in ``q_log[i]`` (call it
+        before ``world.step()``), ``after(i)`` (None when ``before`` does it) logs the step's forces
+        and duties in row i. The compiled law (``_kernel``) where it is built and ``compiled`` is set
+        (``WorldConfig.fidelity`` "fast"), else ``apply``: the same forces, bit for bit.
+        """
+        function = servo_function() if self._compiled else None
+        if function is None:
+            return _python_rows(self, q_log, force_log, duty_log)
+        for log in (q_log, force_log, duty_log):
+            if log.dtype != np.float64 or not log.flags.c_contiguous or log.shape[-1] != self.force.size:
+                raise ValueError("the servo law's logs must be C-contiguous float64 rows of every DOF")
+        omega = np.zeros_like(self.force)
+        state = ServoState(
+            n=self.force.size, goal=self._goal.ctypes.data, omega=omega.ctypes.data,
+            stall=self._stall.ctypes.data, gain=self._gain.ctypes.data, coulomb=self._coulomb.ctypes.data,
+            half_play=self._half_play, res=self._res, inv_res=self._inv_res, inv_omega_s=self._inv_omega_s,
+            force=self.force.ctypes.data, duty=self.duty.ctypes.data, q_log=q_log.ctypes.data,
+            force_log=force_log.ctypes.data, duty_log=duty_log.ctypes.data)
+        keep = (omega, q_log, force_log, duty_log)   # the state holds their addresses
+        pointer = ctypes.addressof(state)
+        velocities, set_forces, force = self._skeleton.getVelocities, self._skeleton.setForces, self.force
+
+        def before(i, _keep=(state, keep)):
+            omega[:] = velocities()
+            function(pointer, i)
+            set_forces(force)
+        return before, None
+
+
+def _python_rows(actuators, q_log, force_log, duty_log):
+    apply, after_step = actuators.apply, actuators.after_step
+
+    def before(i):
+        apply(q_log[i])
+
+    def after(i):
+        after_step()
+        force_log[i] = actuators.force
+        duty_log[i] = actuators.duty
+    return before, after
 
 
 def _joint_of_dof(skeleton, index: int):
@@ -244,6 +293,10 @@ class VelocityServos:
     def after_step(self) -> None:
         self.force = self._skeleton.getJointConstraintImpulses() * self._inv_dt
 
+    def bind(self, q_log, force_log, duty_log):
+        """As ``MX28Actuators.bind`` (the numpy law: this model is kept for old runs only)."""
+        return _python_rows(self, q_log, force_log, duty_log)
+
 
 ACTUATOR_MODELS = ("mx28", "velocity-servo")
 
@@ -251,8 +304,8 @@ ACTUATOR_MODELS = ("mx28", "velocity-servo")
 def make_actuators(config, model, *, strength=1.0, coulomb_scale=1.0):
     """The actuator model a WorldConfig names, on a loaded RobotModel."""
     if config.actuator == "mx28":
-        return MX28Actuators(model.skeleton, model.dof_of_joint, config.mx28,
-                             strength=strength, coulomb_scale=coulomb_scale)
+        return MX28Actuators(model.skeleton, model.dof_of_joint, config.mx28, strength=strength,
+                             coulomb_scale=coulomb_scale, compiled=config.fidelity != "reference")
     from symgait.robot import EFFORT
 
     return VelocityServos(model.skeleton, model.dof_of_joint, kp=config.kp,

@@ -284,7 +284,8 @@ class _Episode:
         controller = self.controller
         targets = start
         step = world.step if self.step_hook is None else self.step_hook(world.step)
-        positions, apply, after_step = skeleton.getPositions, actuators.apply, actuators.after_step
+        positions = skeleton.getPositions
+        before_step, after_step = actuators.bind(q_log, force_log, duty_log)
         sample_mask = ((False,) * steps_per_control if config.sensors is None
                        else config.sensors.force_sample_mask(steps_per_control))
         sample_forces = sensors.sample_forces
@@ -342,15 +343,13 @@ class _Episode:
             for i in range(steps_per_control):
                 if pending and pending[0][0] <= n_step:
                     actuators.set_goal(pending.pop(0)[1])
-                q = positions()
-                q_log[i] = q
-                apply(q)
+                q_log[i] = positions()
+                before_step(i)
                 if push_step <= n_step < push_end:
                     torso.addExtForce(physics.draw.push, np.zeros(3), False, True)
                 step()
-                after_step()
-                force_log[i] = actuators.force
-                duty_log[i] = actuators.duty
+                if after_step is not None:
+                    after_step(i)
                 n_step += 1
                 if sample_mask[i]:
                     sample_forces()

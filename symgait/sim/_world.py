@@ -92,9 +92,10 @@ class WorldConfig:
     randomization: the ranges of each episode's world draw, or None for the nominal world.
     fall_tilt: torso tilt from vertical (rad) that counts as a fall; fall_height: CoM height above
     the ground beneath (m) below which the robot has fallen.
-    fidelity: "reference" (all 28 collision boxes) or "fast" (only the boxes that meet the ground before
-        an episode ends: ``symgait.sim._model.CONTACT_LINKS``); results/fidelity/ validates one against
-        the other.
+    fidelity: how the same model is computed. "reference": all 28 collision boxes and the numpy servo
+        law; "fast": only the boxes that meet the ground before an episode ends
+        (``symgait.sim._model.CONTACT_LINKS``) and the compiled servo law (``sim/_servo.c``, where a C
+        compiler is). results/fidelity/ validates one against the other: bit for bit.
     """
 
     slope_deg: float = 0.0
