@@ -389,3 +389,18 @@ def test_steps_are_detected_from_sole_clearance():
     assert events.stride_length == pytest.approx(0.05)
     assert events.duty_factor == pytest.approx(0.7, abs=0.02)
     assert events.step_count == 11
+
+
+def test_the_imu_reads_half_even_counts_saturated_at_its_ranges():
+    # Sensors._imu inlines _counts: check it against numpy's rint and clip, out of range and non-finite too.
+    params = SensorParams(gyro_noise=0.0, gyro_bias=0.0, acc_noise=0.0, acc_bias=0.0)
+    sensors = Simulation(WorldConfig(sensors=params)).sensors
+    sensors.start(None)
+    ranges = np.array([params.gyro_range] * 3 + [params.acc_range] * 3)
+    steps = 2 * ranges / (1 << params.adc_bits)
+    cases = [np.array([0.1, -0.3, 0.02, 0.5, -0.2, 9.7]), 0.5 * steps, -1.5 * steps, 2.5 * steps,
+             ranges - 0.4 * steps, 1.01 * ranges, -1.01 * ranges, np.full(6, 1e30), np.full(6, -1e30),
+             np.full(6, np.inf), np.full(6, -np.inf), np.full(6, np.nan), np.zeros(6)]
+    for values in cases:
+        read = np.array(sensors._imu(tuple(values.tolist())))
+        np.testing.assert_array_equal(read, np.clip(np.rint(values / steps) * steps, -ranges, ranges))

@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, fields
 
+import dartpy as dart
 import numpy as np
 
 from symgait.robot import JOINT_NAMES
@@ -57,6 +58,10 @@ _ROLL, _GYRO, _ACC = sensor_index("roll"), sensor_index("gyro_x"), sensor_index(
 _LOAD, _FSR = sensor_index("load_l"), sensor_index("fsr_l_fl")   # load_l, load_r, then 2 x 4 corners
 _COP, _COM, _CLEAR = sensor_index("cop_x"), sensor_index("com_x"), sensor_index("clear_l")
 _Q0 = sensor_index("q_" + JOINT_NAMES[0])  # joint angles are the last 20 entries
+# read() writes the entries before the joint angles in one slice, in this order.
+if (_ROLL, _GYRO, _ACC, _LOAD, _FSR, _COP, _COM, _CLEAR, _Q0) != (0, 2, 5, 8, 10, 18, 20, 23, 25):
+    raise ImportError("symgait.sim._sensing: read() assumes the SENSOR_NAMES order of roll .. clear_r")
+_WORLD = dart.dynamics.Frame.World()
 
 
 @dataclass(frozen=True)
@@ -188,13 +193,14 @@ class Sensors:
         self._inv_weight = 1.0 / (model.mass * GRAVITY)
         self._gyro_q = _quantiser(params.gyro_range, params.adc_bits)
         self._acc_q = _quantiser(params.acc_range, params.adc_bits)
+        self._imu_steps = (self._gyro_q,) * 3 + (self._acc_q,) * 3
+        self._imu_ranges = (params.gyro_range,) * 3 + (params.acc_range,) * 3
         self._alpha = params.tilt_tau / (params.tilt_tau + control_period)
         self._v_imu = (0.0, 0.0, 0.0)
         self._rng = None
         self._bias = [0.0] * 6       # gyro x, y, z then accelerometer x, y, z, as floats
         self._noise_sd = None
         self._tilt = None            # (roll, pitch) estimate
-        self._forces = [0.0] * 11    # the period's force moments (see _sum_forces)
         self._points = []            # the period's contacts: (x, y, z, normal force)
         self._samples = 0
         self.com_start = np.zeros(3)
@@ -224,7 +230,6 @@ class Sensors:
             self._bias = [0.0] * 6
         self._noise_sd = ((p.gyro_noise,) * 3 + (p.acc_noise,) * 3) if (p.gyro_noise or p.acc_noise) else None
         self._tilt = None
-        self._forces = [0.0] * 11
         self._points = []
         self._samples = 0
 
@@ -237,9 +242,17 @@ class Sensors:
             values = [v + z * sd for v, z, sd in zip(values, self._rng.standard_normal(6).tolist(),
                                                       self._noise_sd)]
         if self._gyro_q:
-            g, a, p = self._gyro_q, self._acc_q, self.params
-            values = [_counts(v, g, p.gyro_range) for v in values[:3]] + \
-                     [_counts(v, a, p.acc_range) for v in values[3:]]
+            # _counts inlined for finite values: six calls of it were a third of _imu's cost.
+            counts = []
+            append, isfinite = counts.append, math.isfinite
+            for v, step, full in zip(values, self._imu_steps, self._imu_ranges):
+                if isfinite(v):
+                    v = round(v / step) * step
+                    v = v if v < full else full          # min(full, v)
+                    append(v if v > -full else -full)    # max(-full, v)
+                else:
+                    append(_counts(v, step, full))
+            return counts
         return values
 
     def _estimate_tilt(self, gx, gy, gz, ax, ay, az):
@@ -271,7 +284,9 @@ class Sensors:
         self.roll_true = math.atan2(r21, r22)
         self.pitch_true = math.asin(max(-1.0, min(1.0, -r20)))
         wx, wy, wz = torso.getAngularVelocity().tolist()
-        vx, vy, vz = torso.getLinearVelocity(ACCELEROMETER_OFFSET).tolist()
+        # The frames spelt out (they are the defaults): dartpy resolves this overload in 3.5 us, the
+        # one-argument call in 6.
+        vx, vy, vz = torso.getLinearVelocity(ACCELEROMETER_OFFSET, _WORLD, _WORLD).tolist()
         ux, uy, uz = self._v_imu
         self._v_imu = (vx, vy, vz)
         rate = self._rate
@@ -281,20 +296,20 @@ class Sensors:
                          r02 * wx + r12 * wy + r22 * wz,
                          r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az,
                          r02 * ax + r12 * ay + r22 * az))
-        if self._ideal:
-            obs[_ROLL:_ACC + 3] = (self.roll_true, self.pitch_true, *imu)
-        else:
-            obs[_ROLL:_ACC + 3] = (*self._estimate_tilt(*imu), *imu)
+        tilt = (self.roll_true, self.pitch_true) if self._ideal else self._estimate_tilt(*imu)
 
         com = skeleton.getCOM()
         self.com = com
         cx, cy, cz = com.tolist()
-        self._clearances(obs)
+        # Each foot's transform once per tick, for its clearance and its contacts' sole coordinates.
+        feet = [foot.getTransform().matrix().tolist() for foot in self._feet]
+        clear = self._clearances(feet)
         if not self._samples:
             self.sample_forces()
-        self._sum_forces()
-        self._forces_to_obs(obs, cx, cy, yaw)
-        obs[_COM:_COM + 3] = (cx - self._com_start[0], cy - self._com_start[1], cz - self._height(cx))
+        forces = self._forces_to_obs(self._sum_forces(feet), cx, cy, yaw)
+        # Entries 0 .. _Q0 - 1 in one write: roll, pitch, gyro, acc, loads, corners, CoP, CoM, clearances.
+        obs[:_Q0] = (*tilt, *imu, *forces,
+                     cx - self._com_start[0], cy - self._com_start[1], cz - self._height(cx), *clear)
         positions = skeleton.getPositions()
         measured = positions if self._encoder is None else self._encoder(positions)
         obs[_Q0:] = measured[self._dofs]
@@ -304,12 +319,13 @@ class Sensors:
         self.speed = math.sqrt(float(velocities @ velocities))
         return obs
 
-    def _foot_maps(self):
-        # Per foot, the affine maps from a world point to its sole coordinates: u (0 at the rear
-        # edge, 1 at the front), v (0 right, 1 left) and w (height above the sole plane).
+    def _foot_maps(self, feet):
+        # Per foot (``feet``: the feet's transforms as nested lists), the affine maps from a world
+        # point to its sole coordinates: u (0 at the rear edge, 1 at the front), v (0 right, 1 left)
+        # and w (height above the sole plane).
         maps = []
-        for foot, sole in zip(self._feet, self._soles):
-            (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = foot.getTransform().matrix().tolist()
+        for matrix, sole in zip(feet, self._soles):
+            (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = matrix
             x, y, z = sole.cx, sole.cy, sole.z
             bx, by, bz = -(r00 * ox + r10 * oy + r20 * oz), -(r01 * ox + r11 * oy + r21 * oz), \
                 -(r02 * ox + r12 * oy + r22 * oz)
@@ -319,10 +335,12 @@ class Sensors:
                          r02, r12, r22, bz - z))
         return maps
 
-    def _clearances(self, obs) -> None:
+    def _clearances(self, feet) -> list:
+        """Each sole's clearance (``feet``: the feet's transforms as nested lists); sets sole_centers."""
         height, planar = self._height, self._planar
-        for k, (foot, sole) in enumerate(zip(self._feet, self._soles)):
-            (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = foot.getTransform().matrix().tolist()
+        clear = []
+        for k, (matrix, sole) in enumerate(zip(feet, self._soles)):
+            (r00, r01, r02, ox), (r10, r11, r12, oy), (r20, r21, r22, oz), _ = matrix
             x, y, z = sole.cx, sole.cy, sole.z
             centre_x = ox + r00 * x + r01 * y + r02 * z
             self.sole_centers[k] = (centre_x, oy + r10 * x + r11 * y + r12 * z, oz + r20 * x + r21 * y + r22 * z)
@@ -332,11 +350,11 @@ class Sensors:
             if plane is not None:
                 z0, g = plane
                 a, b, c = r20 - g * r00, r21 - g * r01, r22 - g * r02
-                obs[_CLEAR + k] = (min([a * x + b * y + c * z for x, y, z in sole.corners])
-                                   + oz - g * ox - z0)
+                clear.append(min([a * x + b * y + c * z for x, y, z in sole.corners]) + oz - g * ox - z0)
             else:
-                obs[_CLEAR + k] = min([oz + r20 * x + r21 * y + r22 * z - height(ox + r00 * x + r01 * y + r02 * z)
-                                       for x, y, z in sole.corners])
+                clear.append(min([oz + r20 * x + r21 * y + r22 * z - height(ox + r00 * x + r01 * y + r02 * z)
+                                  for x, y, z in sole.corners]))
+        return clear
 
     def sample_forces(self) -> None:
         """Keep this physics step's contacts (point, normal force) for the period's mean."""
@@ -347,66 +365,74 @@ class Sensors:
             points.append((*contact.point.tolist(), abs(fx * nx + fy * ny + fz * nz)))
         self._samples += 1
 
-    def _sum_forces(self) -> None:
+    def _sum_forces(self, feet) -> tuple:
         """The period's contacts, assigned to the soles at the tick (a stance sole moves well under
         the 5 mm margin in one period), as per-foot moments: F = sum f, B = sum f u, C = sum f v,
-        A = sum f u v of the normal forces (bilinear corner weights: front left = u v, ...)."""
-        maps = self._foot_maps()
+        A = sum f u v of the normal forces (bilinear corner weights: front left = u v, ...).
+
+        Returns (F, B, C, A) of the left sole, of the right sole, then the total force and its
+        moments sum f x, sum f y."""
+        maps = self._foot_maps(feet)
         lu0, lu1, lu2, lu3, lv0, lv1, lv2, lv3, lw0, lw1, lw2, lw3 = maps[0]
         ru0, ru1, ru2, ru3, rv0, rv1, rv2, rv3, rw0, rw1, rw2, rw3 = maps[1]
         u_lo, u_hi, v_lo, v_hi = self._u_lo, self._u_hi, self._v_lo, self._v_hi
+        w_lo, w_hi = -_Z_MARGIN, _Z_MARGIN
         lf = lb = lc = la = rf = rb = rc = ra = 0.0
         total = sx = sy = 0.0
         contacts = []
+        append = contacts.append
+        # A sole's v and w are worked out only once its u (then its v) is inside the rectangle.
         for px, py, pz, fn in self._points:
             total += fn
             sx += fn * px
             sy += fn * py
-            owner = -1
             u = lu0 * px + lu1 * py + lu2 * pz + lu3
-            v = lv0 * px + lv1 * py + lv2 * pz + lv3
-            w = lw0 * px + lw1 * py + lw2 * pz + lw3
-            if u_lo <= u <= u_hi and v_lo <= v <= v_hi and -_Z_MARGIN <= w <= _Z_MARGIN:
-                owner = 0
-            else:
-                u = ru0 * px + ru1 * py + ru2 * pz + ru3
-                v = rv0 * px + rv1 * py + rv2 * pz + rv3
-                w = rw0 * px + rw1 * py + rw2 * pz + rw3
-                if u_lo <= u <= u_hi and v_lo <= v <= v_hi and -_Z_MARGIN <= w <= _Z_MARGIN:
-                    owner = 1
-            if owner >= 0:
-                u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
-                fu = fn * u
-                if owner == 0:
+            if u_lo <= u <= u_hi:
+                v = lv0 * px + lv1 * py + lv2 * pz + lv3
+                if v_lo <= v <= v_hi and w_lo <= lw0 * px + lw1 * py + lw2 * pz + lw3 <= w_hi:
+                    u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+                    v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+                    fu = fn * u
                     lf += fn
                     lb += fu
                     lc += fn * v
                     la += fu * v
-                else:
+                    append(((px, py, pz), fn, 0))
+                    continue
+            u = ru0 * px + ru1 * py + ru2 * pz + ru3
+            if u_lo <= u <= u_hi:
+                v = rv0 * px + rv1 * py + rv2 * pz + rv3
+                if v_lo <= v <= v_hi and w_lo <= rw0 * px + rw1 * py + rw2 * pz + rw3 <= w_hi:
+                    u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+                    v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+                    fu = fn * u
                     rf += fn
                     rb += fu
                     rc += fn * v
                     ra += fu * v
-            contacts.append(((px, py, pz), fn, owner))
+                    append(((px, py, pz), fn, 1))
+                    continue
+            append(((px, py, pz), fn, -1))
         self.contacts = contacts
-        self._forces = [lf, lb, lc, la, rf, rb, rc, ra, total, sx, sy]
         self._points = []
+        return lf, lb, lc, la, rf, rb, rc, ra, total, sx, sy
 
-    def _forces_to_obs(self, obs, com_x, com_y, yaw) -> None:
-        lf, lb, lc, la, rf, rb, rc, ra, total, sx, sy = self._forces
+    def _forces_to_obs(self, forces, com_x, com_y, yaw) -> tuple:
+        """The period's means of ``_sum_forces``' moments as the observation's loads, corner forces
+        and centre of pressure (the 12 entries from load_l to cop_y)."""
+        lf, lb, lc, la, rf, rb, rc, ra, total, sx, sy = forces
         n = self._samples
-        self._forces = [0.0] * 11
         self._samples = 0
         self.force_total = total / n
         s = self._inv_weight / n
-        # load_l, load_r, then fl, fr, rl, rr of the left foot and of the right foot
-        obs[_LOAD:_LOAD + 10] = (lf * s, rf * s,
-                                 la * s, (lb - la) * s, (lc - la) * s, (lf - lb - lc + la) * s,
-                                 ra * s, (rb - ra) * s, (rc - ra) * s, (rf - rb - rc + ra) * s)
         if total > 1e-9:
             dx, dy = sx / total - com_x, sy / total - com_y
             cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
-            obs[_COP:_COP + 2] = (cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy)
+            cop_x, cop_y = cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy
         else:
-            obs[_COP:_COP + 2] = (0.0, 0.0)
+            cop_x = cop_y = 0.0
+        # load_l, load_r, then fl, fr, rl, rr of the left foot and of the right foot
+        return (lf * s, rf * s,
+                la * s, (lb - la) * s, (lc - la) * s, (lf - lb - lc + la) * s,
+                ra * s, (rb - ra) * s, (rc - ra) * s, (rf - rb - rc + ra) * s,
+                cop_x, cop_y)
