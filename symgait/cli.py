@@ -484,9 +484,11 @@ def _print_bench(result: dict, as_json: bool) -> None:
 def bench_sim_cmd(steps, episode_duration, as_json):
     """One baseline-CPG episode of --steps physics steps: its wall time per step against world.step().
 
-    episode_step_us is the whole episode's wall time per physics step (servos, sensors, checks,
-    controller, records); bare_step_us the mean time of world.step() alone, timed inside the same
-    episode; ratio the first over the second; realtime_factor simulated over wall-clock seconds.
+    episode_step_us is the whole episode's wall time per physics step, unrecorded as an evaluation
+    runs it (servos, the sensors the controller reads, checks, controller); bare_step_us the mean
+    time of world.step() alone, timed inside the same episode; ratio the first over the second;
+    realtime_factor simulated over wall-clock seconds; ratio_recorded the ratio of a recorded episode
+    (every sensor, the time series).
     episodes_per_core_hour (and _reference): --episode-duration episodes per CPU hour at the default
     fidelity (and at the reference one), measured alternately; fidelity_speedup their ratio.
     cost_vs_velocity_servo: this model's episode wall time per simulated second over that of the

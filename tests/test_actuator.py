@@ -272,7 +272,7 @@ def _both_laws(q, omega, goal):
         q_log[1] = q
         skeleton.setVelocities(omega)
         law.set_goal(goal)
-        before, after = law.bind(q_log, force_log, duty_log)
+        before, after, _ = law.bind(q_log, force_log, duty_log, 0.001)
         before(1)
         if after is not None:
             after(1)
@@ -282,9 +282,9 @@ def _both_laws(q, omega, goal):
 
 
 def test_the_compiled_servo_law_is_built_here():
-    from symgait.sim._kernel import servo_function
+    from symgait.sim._kernel import servo_functions
 
-    assert servo_function() is not None   # a C compiler is part of the test environment
+    assert servo_functions() is not None   # a C compiler is part of the test environment
 
 
 _finite = st.floats(min_value=-4.0, max_value=4.0, allow_nan=False)
@@ -303,6 +303,32 @@ def test_the_compiled_servo_law_gives_numpys_forces_bit_for_bit(q, omega, goal, 
     out = _both_laws(q, np.array(omega), np.array(goal))
     for c_value, numpy_value in zip(out["c"], out["numpy"]):
         assert c_value.tobytes() == numpy_value.tobytes()
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+@settings(max_examples=40, deadline=None)
+@given(steps=st.integers(1, 20), seed=st.integers(0, 2 ** 32 - 1), nan=st.booleans(),
+       dt=st.sampled_from([0.001, 0.002, 0.0005]))
+def test_the_compiled_period_bookkeeping_gives_numpys_figures_bit_for_bit(steps, seed, nan, dt):
+    skeleton, compiled, numpy_law = _robot_actuators()
+    n = skeleton.getNumDofs()
+    rng = np.random.default_rng(seed)
+    q_log = np.cumsum(rng.normal(0.0, 5e-3, (steps + 1, n)), axis=0)
+    force_log = rng.normal(0.0, 1.0, (steps, n)) * 10.0 ** rng.integers(-6, 1, (steps, n))
+    duty_log = np.clip(rng.normal(0.0, 0.8, (steps, n)), -1.0, 1.0)
+    still = rng.integers(steps)
+    q_log[still + 1] = q_log[still]            # a step without motion: zero power, any torque
+    if nan:
+        q_log[rng.integers(steps + 1), rng.integers(n)] = math.nan
+        duty_log[rng.integers(steps), rng.integers(n)] = math.nan
+    figures = []
+    for law in (compiled, numpy_law):
+        logs = q_log.copy(), force_log.copy(), duty_log.copy()
+        figures.append(law.bind(*logs, dt)[2]())
+    (c_work, c_peak, *c_counts), (np_work, np_peak, *np_counts) = figures
+    assert c_work.hex() == np_work.hex() and c_counts == np_counts
+    # Equal as numbers (the sign of a zero peak may differ: the episode's max with 0 W drops it).
+    assert c_peak == np_peak or (math.isnan(c_peak) and math.isnan(np_peak))
 
 
 def test_an_episode_is_the_same_with_either_servo_law():

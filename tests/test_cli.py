@@ -58,7 +58,7 @@ def test_bench_sim_json_keys():
     proc = symgait("bench", "sim", "--steps", "300", "--episode-duration", "0.5", "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
-    assert {"bare_step_us", "episode_step_us", "ratio", "realtime_factor", "episodes_per_core_hour",
+    assert {"bare_step_us", "episode_step_us", "ratio", "ratio_recorded", "realtime_factor", "episodes_per_core_hour",
             "episodes_per_core_hour_reference", "fidelity_speedup"} <= set(data)
     assert data["episode_duration"] == 0.5 and data["episodes_per_core_hour_reference"] > 0
     assert data["ratio"] > 0 and data["bare_step_us"] > 0

@@ -404,3 +404,51 @@ def test_the_imu_reads_half_even_counts_saturated_at_its_ranges():
     for values in cases:
         read = np.array(sensors._imu(tuple(values.tolist())))
         np.testing.assert_array_equal(read, np.clip(np.rint(values / steps) * steps, -ranges, ranges))
+
+
+class _Probe:
+    """The baseline CPG, declaring ``sensor_inputs`` and keeping every observation it is given."""
+
+    def __init__(self, sensor_inputs):
+        from symgait.walking import baseline_controller
+
+        self._cpg = baseline_controller()
+        self.sensor_inputs = sensor_inputs
+        self.seen = []
+
+    def reset(self):
+        self.seen = []
+
+    def step(self, t, observation):
+        self.seen.append(np.array(observation))
+        return self._cpg.step(t, observation)
+
+
+def test_an_unrecorded_episode_measures_only_what_its_controller_reads_and_the_results_stay():
+    from symgait.sim.observation import SENSOR_GROUPS, sensor_index
+    from symgait.walking import FormulaController, hand_tuned_spec
+
+    for name in ("baseline", "cpg-short-fb"):
+        recorded = run_episode(FormulaController(hand_tuned_spec(name)), WorldConfig(), 2.0, seed=4)
+        lean = run_episode(FormulaController(hand_tuned_spec(name)), WorldConfig(), 2.0, seed=4, record=False)
+        assert {k: v for k, v in lean.metrics().items()} == recorded.metrics()
+    probe = _Probe(("pitch",))
+    run_episode(probe, WorldConfig(), 1.0, seed=4, record=False)
+    seen = np.array(probe.seen[1:])
+    imu = [sensor_index(n) for n in SENSOR_GROUPS["imu"]]
+    rest = [sensor_index(n) for n in SENSOR_GROUPS["forces"] + SENSOR_GROUPS["joints"]]
+    assert np.isfinite(seen[:, imu]).all() and np.isnan(seen[:, rest]).all()
+    assert np.isfinite(seen[:, [sensor_index(n) for n in ("com_x", "com_z", "clear_l")]]).all()
+    full = _Probe(None)
+    run_episode(full, WorldConfig(), 1.0, seed=4, record=False)
+    assert np.isfinite(np.array(full.seen[1:])).all()
+    # Recorded, or at the reference fidelity, every group is measured whatever the controller says.
+    for kwargs in ({"record": True}, {"record": False, "config": WorldConfig(fidelity="reference")}):
+        probe = _Probe(())
+        run_episode(probe, duration=1.0, seed=4, **kwargs)
+        assert np.isfinite(np.array(probe.seen[1:])).all()
+
+
+def test_a_bad_sensor_inputs_is_a_clear_error():
+    with pytest.raises(ConfigError, match="bad sensor_inputs.*no_such_sensor"):
+        run_episode(_Probe(("no_such_sensor",)), WorldConfig(), 0.1)

@@ -38,7 +38,7 @@ import numpy as np
 
 _clip = np._core.umath.clip if hasattr(np, "_core") else np.core.umath.clip  # the ufunc itself
 
-from ._kernel import ServoState, servo_function
+from ._kernel import ServoState, servo_functions
 from ._params import check_numbers, sources
 
 __all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators"]
@@ -199,40 +199,50 @@ class MX28Actuators:
     def after_step(self) -> None:
         pass
 
-    def bind(self, q_log: np.ndarray, force_log: np.ndarray, duty_log: np.ndarray):
-        """The law on an episode's logs of one control period: ``(before, after)``.
+    def bind(self, q_log: np.ndarray, force_log: np.ndarray, duty_log: np.ndarray, dt: float):
+        """The law on an episode's logs of one control period: ``(before, after, period)``.
 
         ``before(i)`` writes physics step i's forces from the positions in ``q_log[i]`` (call it
-        before ``world.step()``), ``after(i)`` (None when ``before`` does it) logs the step's forces
-        and duties in row i. The compiled law (``_kernel``) where it is built and ``compiled`` is set
-        (``WorldConfig.fidelity`` "fast"), else ``apply``: the same forces, bit for bit.
+        before ``world.step()``); ``after(i)`` (None when ``before`` does it) logs the step's forces
+        and duties in row i; ``period()``, once the period's positions are logged, gives its work
+        (J), largest power (W dt), steps at full duty and steps beyond the torque-speed line. The
+        compiled law (``_kernel``) where it is built and ``compiled`` is set (``WorldConfig.fidelity``
+        "fast"), else ``apply`` and numpy: the same numbers, bit for bit.
         """
-        function = servo_function() if self._compiled else None
-        if function is None:
-            return _python_rows(self, q_log, force_log, duty_log)
+        functions = servo_functions() if self._compiled else None
+        if functions is None:
+            return _python_rows(self, q_log, force_log, duty_log, dt)
+        apply_row, period_function = functions
         for log in (q_log, force_log, duty_log):
             if log.dtype != np.float64 or not log.flags.c_contiguous or log.shape[-1] != self.force.size:
                 raise ValueError("the servo law's logs must be C-contiguous float64 rows of every DOF")
-        omega = np.zeros_like(self.force)
+        omega, scratch, out = np.zeros_like(self.force), np.zeros_like(force_log), np.zeros(4)
         state = ServoState(
             n=self.force.size, goal=self._goal.ctypes.data, omega=omega.ctypes.data,
             stall=self._stall.ctypes.data, gain=self._gain.ctypes.data, coulomb=self._coulomb.ctypes.data,
             half_play=self._half_play, res=self._res, inv_res=self._inv_res, inv_omega_s=self._inv_omega_s,
             force=self.force.ctypes.data, duty=self.duty.ctypes.data, q_log=q_log.ctypes.data,
-            force_log=force_log.ctypes.data, duty_log=duty_log.ctypes.data)
-        keep = (omega, q_log, force_log, duty_log)   # the state holds their addresses
-        pointer = ctypes.addressof(state)
+            force_log=force_log.ctypes.data, duty_log=duty_log.ctypes.data, damping=self.damping.ctypes.data,
+            no_load_speed=self.no_load_speed, scratch=scratch.ctypes.data)
+        keep = (state, omega, scratch, q_log, force_log, duty_log)   # the state holds their addresses
+        pointer, out_pointer, steps = ctypes.addressof(state), out.ctypes.data, force_log.shape[0]
         velocities, set_forces, force = self._skeleton.getVelocities, self._skeleton.setForces, self.force
 
-        def before(i, _keep=(state, keep)):
+        def before(i, _keep=keep):
             omega[:] = velocities()
-            function(pointer, i)
+            apply_row(pointer, i)
             set_forces(force)
-        return before, None
+
+        def period(_keep=keep):
+            period_function(pointer, steps, dt, out_pointer)
+            work, peak, saturated, outside = out.tolist()
+            return work, peak, int(saturated), int(outside)
+        return before, None, period
 
 
-def _python_rows(actuators, q_log, force_log, duty_log):
+def _python_rows(actuators, q_log, force_log, duty_log, dt):
     apply, after_step = actuators.apply, actuators.after_step
+    damping, stall, omega0 = actuators.damping, actuators.stall, actuators.no_load_speed
 
     def before(i):
         apply(q_log[i])
@@ -241,7 +251,19 @@ def _python_rows(actuators, q_log, force_log, duty_log):
         after_step()
         force_log[i] = actuators.force
         duty_log[i] = actuators.duty
-    return before, after
+
+    def period():
+        # DART integrates q += dt * qdot, so |tau qdot| dt = |tau (q_after - q_before)|.
+        dq = q_log[1:] - q_log[:-1]
+        torque = force_log - damping * (dq / dt)
+        power = torque * dq
+        # Driving (tau omega > 0) beyond the servo's line |tau| <= stall (1 - |omega| / omega0);
+        # 2 % of stall is left for the Coulomb term (explicit, at the start speed).
+        omega = np.abs(dq) / dt
+        beyond = (power > 0) & (np.abs(torque) > stall * (1.02 - omega / omega0))
+        return (float(np.abs(power).sum()), float(power.max()),
+                int((np.abs(duty_log).max(axis=1) >= 1.0).sum()), int(beyond.any(axis=1).sum()))
+    return before, after, period
 
 
 def _joint_of_dof(skeleton, index: int):
@@ -293,9 +315,9 @@ class VelocityServos:
     def after_step(self) -> None:
         self.force = self._skeleton.getJointConstraintImpulses() * self._inv_dt
 
-    def bind(self, q_log, force_log, duty_log):
+    def bind(self, q_log, force_log, duty_log, dt):
         """As ``MX28Actuators.bind`` (the numpy law: this model is kept for old runs only)."""
-        return _python_rows(self, q_log, force_log, duty_log)
+        return _python_rows(self, q_log, force_log, duty_log, dt)
 
 
 ACTUATOR_MODELS = ("mx28", "velocity-servo")

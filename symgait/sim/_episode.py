@@ -1,7 +1,12 @@
 """Episodes: place the robot, run a controller on the servos, measure the gait.
 
 A controller is any object with ``reset()`` and ``step(t, observation) -> 20 joint targets``
-(radians, ``symgait.robot.JOINT_NAMES`` order); the simulation knows nothing else about it.
+(radians, ``symgait.robot.JOINT_NAMES`` order); the simulation knows nothing else about it, except
+an optional ``sensor_inputs``: the sensor names its targets depend on. An episode that is not recorded
+then measures only the sensor groups holding them (``observation.SENSOR_GROUPS``; the CoM and the
+clearances always): the others read NaN and cost nothing, and every result is the same (an
+open-loop gait skips the contact sampling, a fifth of an episode's Python). Without it, or at the
+reference fidelity, every group.
 
 Timing, as on the robot: the servo law runs every physics step; ``controller.step`` runs every
 control period with the observation sampled at that tick (``_sensing``: noisy, biased, filtered),
@@ -30,7 +35,7 @@ from ._physics import Physics
 from ._placement import place_robot
 from ._sensing import GRAVITY, neutral_observation
 from ._world import ConfigError, WorldConfig
-from .observation import N_SENSORS, SENSOR_NAMES, sensor_index
+from .observation import N_SENSORS, SENSOR_NAMES, groups_read, sensor_index
 
 __all__ = ["EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "MAX_SPEED"]
 
@@ -116,6 +121,7 @@ def _check_controller(controller) -> None:
         if not callable(getattr(controller, method, None)):
             raise ConfigError(f"controller {controller!r} has no {method}() method; a controller needs "
                               "reset() and step(t, observation) -> 20 joint targets")
+    _groups_of(controller)
 
 
 def _check_args(duration, settle_time) -> None:
@@ -126,6 +132,16 @@ def _check_args(duration, settle_time) -> None:
         raise ConfigError(f"duration={duration} s is out of range; use 0 < duration <= {MAX_DURATION:g} s")
     if settle_time < 0:
         raise ConfigError(f"settle_time={settle_time} must be >= 0 s")
+
+
+def _groups_of(controller):
+    """The sensor groups an unrecorded episode of ``controller`` measures (see the module docstring)."""
+    names = getattr(controller, "sensor_inputs", None)
+    try:
+        return groups_read(None if names is None else tuple(names))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"controller {controller!r} has a bad sensor_inputs ({exc}); give None or "
+                          "sensor names of symgait.sim.observation.SENSOR_NAMES") from None
 
 
 def _targets_or_reason(raw, t: float):
@@ -263,7 +279,9 @@ class _Episode:
         goal = np.zeros(n_dofs)
         goal[dofs] = start
         actuators.set_goal(goal)
-        sensors.start(physics.rng if config.sensors is not None else None)
+        # The reference fidelity measures everything, as every episode did before the groups.
+        groups = None if self.record or config.fidelity == "reference" else _groups_of(self.controller)
+        sensors.start(physics.rng if config.sensors is not None else None, groups)
         yaw_start = None
 
         n_rows = self.n_ticks + 1
@@ -275,7 +293,6 @@ class _Episode:
         steps_per_control, dt, control_period = self.steps_per_control, self.dt, config.control_period
         q_log = np.zeros((steps_per_control + 1, n_dofs))
         force_log = np.zeros((steps_per_control, n_dofs))
-        damping = actuators.damping
         duty_log = np.zeros((steps_per_control, n_dofs))
         work, saturated, outside, peak_power = 0.0, 0, 0, 0.0
         fell, fall_time, clamped = False, None, 0
@@ -285,15 +302,14 @@ class _Episode:
         targets = start
         step = world.step if self.step_hook is None else self.step_hook(world.step)
         positions = skeleton.getPositions
-        before_step, after_step = actuators.bind(q_log, force_log, duty_log)
-        sample_mask = ((False,) * steps_per_control if config.sensors is None
+        before_step, after_step, period_stats = actuators.bind(q_log, force_log, duty_log, dt)
+        sample_mask = ((False,) * steps_per_control if config.sensors is None or not sensors.forces_on
                        else config.sensors.force_sample_mask(steps_per_control))
         sample_forces = sensors.sample_forces
         latency = config.latency_steps
         pending = []              # (physics step at which it acts, goal vector), oldest first
         push_step, push_end = _push_steps(physics.draw, config.randomization, dt)
         torso = model.torso
-        stall, omega0 = actuators.stall, actuators.no_load_speed
         n_step = 0
 
         row = 0
@@ -338,8 +354,8 @@ class _Episode:
             new_goal[dofs] = targets
             pending.append((n_step + latency, new_goal))
             target_log[row - 1] = targets
-            # The physics steps of one control period. Positions and torques of every step give the
-            # energy: DART integrates q += dt * qdot, so |tau qdot| dt = |tau (q_after - q_before)|.
+            # The physics steps of one control period; their positions, forces and duties are logged
+            # for the period's energy and envelope figures (the actuators' period_stats).
             for i in range(steps_per_control):
                 if pending and pending[0][0] <= n_step:
                     actuators.set_goal(pending.pop(0)[1])
@@ -354,17 +370,11 @@ class _Episode:
                 if sample_mask[i]:
                     sample_forces()
             q_log[steps_per_control] = positions()
-            dq = q_log[1:] - q_log[:-1]
-            torque = force_log - damping * (dq / dt)
-            power = torque * dq
-            work += float(np.abs(power).sum())
-            peak_power = max(peak_power, float(power.max()) / dt)
-            saturated += int((np.abs(duty_log).max(axis=1) >= 1.0).sum())
-            # Driving (tau omega > 0) beyond the servo's line |tau| <= stall (1 - |omega| / omega0);
-            # 2 % of stall is left for the Coulomb term (explicit, at the start speed).
-            omega = np.abs(dq) / dt
-            beyond = (power > 0) & (np.abs(torque) > stall * (1.02 - omega / omega0))
-            outside += int(beyond.any(axis=1).sum())
+            period_work, period_peak, period_saturated, period_outside = period_stats()
+            work += period_work
+            peak_power = max(peak_power, period_peak / dt)
+            saturated += period_saturated
+            outside += period_outside
             ticks_done += 1
 
         n = row

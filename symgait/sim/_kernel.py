@@ -14,7 +14,7 @@ from pathlib import Path
 
 from symgait import ccompile
 
-__all__ = ["ServoState", "servo_function"]
+__all__ = ["ServoState", "servo_functions"]
 
 _SOURCE = Path(__file__).with_name("_servo.c")
 _c_double, _c_long, _ptr = ctypes.c_double, ctypes.c_long, ctypes.c_void_p
@@ -26,26 +26,30 @@ class ServoState(ctypes.Structure):
     _fields_ = [("n", _c_long), ("goal", _ptr), ("omega", _ptr), ("stall", _ptr), ("gain", _ptr),
                 ("coulomb", _ptr), ("half_play", _c_double), ("res", _c_double), ("inv_res", _c_double),
                 ("inv_omega_s", _c_double), ("force", _ptr), ("duty", _ptr), ("q_log", _ptr),
-                ("force_log", _ptr), ("duty_log", _ptr)]
+                ("force_log", _ptr), ("duty_log", _ptr), ("damping", _ptr), ("no_load_speed", _c_double),
+                ("scratch", _ptr)]
 
 
 _function = None
 _tried = False
 
 
-def servo_function():
-    """``mx28_apply_row(state*, row)``, or None where it cannot be built (a warning says why, once)."""
+def servo_functions():
+    """``(mx28_apply_row(state*, row), mx28_period(state*, steps, dt, out*))``, or None where they
+    cannot be built (a warning says why, once per process)."""
     global _function, _tried
     if not _tried:
         _tried = True
         try:
-            library = ccompile.compile_shared_library([_SOURCE], cache=ccompile.cache_root() / "kernels")
-            function = ctypes.CDLL(str(library)).mx28_apply_row
+            library = ctypes.CDLL(str(ccompile.compile_shared_library(
+                [_SOURCE], cache=ccompile.cache_root() / "kernels")))
+            apply_row, period = library.mx28_apply_row, library.mx28_period
         except (ccompile.CBuildError, OSError, AttributeError) as exc:
             warnings.warn(f"symgait: the compiled servo law is unavailable ({exc}); the numpy law runs "
                           "instead (the same results, slower)", RuntimeWarning, stacklevel=2)
         else:
-            function.restype = None
-            function.argtypes = (ctypes.c_void_p, ctypes.c_long)
-            _function = function
+            apply_row.restype = period.restype = None
+            apply_row.argtypes = (ctypes.c_void_p, ctypes.c_long)
+            period.argtypes = (ctypes.c_void_p, ctypes.c_long, ctypes.c_double, ctypes.c_void_p)
+            _function = apply_row, period
     return _function

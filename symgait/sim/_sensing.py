@@ -46,7 +46,7 @@ from symgait.robot import JOINT_NAMES
 
 from ._model import ACCELEROMETER_OFFSET
 from ._params import check_numbers, sources
-from .observation import N_SENSORS, sensor_index
+from .observation import N_SENSORS, SENSOR_GROUPS, sensor_index
 
 __all__ = ["Sensors", "SensorParams", "neutral_observation", "GRAVITY"]
 
@@ -62,6 +62,8 @@ _Q0 = sensor_index("q_" + JOINT_NAMES[0])  # joint angles are the last 20 entrie
 if (_ROLL, _GYRO, _ACC, _LOAD, _FSR, _COP, _COM, _CLEAR, _Q0) != (0, 2, 5, 8, 10, 18, 20, 23, 25):
     raise ImportError("symgait.sim._sensing: read() assumes the SENSOR_NAMES order of roll .. clear_r")
 _WORLD = dart.dynamics.Frame.World()
+_NO_IMU = (math.nan,) * (_LOAD - _ROLL)          # roll .. acc_z of an episode that does not read them
+_NO_FORCES = (math.nan,) * (_COM - _LOAD)        # load_l .. cop_y
 
 
 @dataclass(frozen=True)
@@ -203,6 +205,7 @@ class Sensors:
         self._tilt = None            # (roll, pitch) estimate
         self._points = []            # the period's contacts: (x, y, z, normal force)
         self._samples = 0
+        self._imu_on = self.forces_on = self._joints_on = True   # the groups measured (see start)
         self.com_start = np.zeros(3)
         self._com_start = (0.0, 0.0, 0.0)
         # Latest values the episode runner and the tests read besides the observation.
@@ -217,8 +220,15 @@ class Sensors:
         self.speed = 0.0
         self.contacts = []  # (point, normal force, foot: 0 left, 1 right, -1 another body), last period
 
-    def start(self, rng: np.random.Generator | None = None) -> None:
-        """Call once the robot is placed: start CoM, accelerometer reference, the episode's biases."""
+    def start(self, rng: np.random.Generator | None = None, groups=None) -> None:
+        """Call once the robot is placed: start CoM, accelerometer reference, the episode's biases.
+
+        groups: the ``SENSOR_GROUPS`` to measure (None: all); the others read NaN and cost nothing
+        (no contact sampling, no IMU noise drawn: the biases are drawn whatever the groups).
+        """
+        groups = frozenset(SENSOR_GROUPS) if groups is None else frozenset(groups)
+        self._imu_on, self.forces_on, self._joints_on = ("imu" in groups, "forces" in groups,
+                                                         "joints" in groups)
         self.com_start = np.array(self._skeleton.getCOM())
         self._com_start = tuple(self.com_start.tolist())
         self._v_imu = tuple(self._torso.getLinearVelocity(ACCELEROMETER_OFFSET).tolist())
@@ -283,20 +293,23 @@ class Sensors:
         self.tilt = math.acos(max(-1.0, min(1.0, r22)))
         self.roll_true = math.atan2(r21, r22)
         self.pitch_true = math.asin(max(-1.0, min(1.0, -r20)))
-        wx, wy, wz = torso.getAngularVelocity().tolist()
-        # The frames spelt out (they are the defaults): dartpy resolves this overload in 3.5 us, the
-        # one-argument call in 6.
-        vx, vy, vz = torso.getLinearVelocity(ACCELEROMETER_OFFSET, _WORLD, _WORLD).tolist()
-        ux, uy, uz = self._v_imu
-        self._v_imu = (vx, vy, vz)
-        rate = self._rate
-        ax, ay, az = (vx - ux) * rate, (vy - uy) * rate, (vz - uz) * rate + GRAVITY
-        # World vectors into the torso frame: R^T v.
-        imu = self._imu((r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz,
-                         r02 * wx + r12 * wy + r22 * wz,
-                         r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az,
-                         r02 * ax + r12 * ay + r22 * az))
-        tilt = (self.roll_true, self.pitch_true) if self._ideal else self._estimate_tilt(*imu)
+        if self._imu_on:
+            wx, wy, wz = torso.getAngularVelocity().tolist()
+            # The frames spelt out (they are the defaults): dartpy resolves this overload in 3.5 us,
+            # the one-argument call in 6.
+            vx, vy, vz = torso.getLinearVelocity(ACCELEROMETER_OFFSET, _WORLD, _WORLD).tolist()
+            ux, uy, uz = self._v_imu
+            self._v_imu = (vx, vy, vz)
+            rate = self._rate
+            ax, ay, az = (vx - ux) * rate, (vy - uy) * rate, (vz - uz) * rate + GRAVITY
+            # World vectors into the torso frame: R^T v.
+            imu = self._imu((r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz,
+                             r02 * wx + r12 * wy + r22 * wz,
+                             r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az,
+                             r02 * ax + r12 * ay + r22 * az))
+            tilt = (self.roll_true, self.pitch_true) if self._ideal else self._estimate_tilt(*imu)
+        else:
+            imu, tilt = _NO_IMU, ()
 
         com = skeleton.getCOM()
         self.com = com
@@ -304,15 +317,22 @@ class Sensors:
         # Each foot's transform once per tick, for its clearance and its contacts' sole coordinates.
         feet = [foot.getTransform().matrix().tolist() for foot in self._feet]
         clear = self._clearances(feet)
-        if not self._samples:
-            self.sample_forces()
-        forces = self._forces_to_obs(self._sum_forces(feet), cx, cy, yaw)
+        if self.forces_on:
+            if not self._samples:
+                self.sample_forces()
+            forces = self._forces_to_obs(self._sum_forces(feet), cx, cy, yaw)
+        else:
+            forces = _NO_FORCES
+            self.force_total = math.nan
         # Entries 0 .. _Q0 - 1 in one write: roll, pitch, gyro, acc, loads, corners, CoP, CoM, clearances.
         obs[:_Q0] = (*tilt, *imu, *forces,
                      cx - self._com_start[0], cy - self._com_start[1], cz - self._height(cx), *clear)
         positions = skeleton.getPositions()
-        measured = positions if self._encoder is None else self._encoder(positions)
-        obs[_Q0:] = measured[self._dofs]
+        if self._joints_on:
+            measured = positions if self._encoder is None else self._encoder(positions)
+            obs[_Q0:] = measured[self._dofs]
+        else:
+            obs[_Q0:] = math.nan
         # For the episode's blow-up check: a sum (and a dot product) is finite only if every entry is.
         velocities = skeleton.getVelocities()
         self.state_sum = float(positions.sum())

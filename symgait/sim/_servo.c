@@ -22,6 +22,10 @@ typedef struct {
     double *force, *duty;       /* outputs (n) */
     const double *q_log;        /* rows of n positions */
     double *force_log, *duty_log;
+    /* the period's bookkeeping (mx28_period) */
+    const double *damping;      /* N m s/rad per DOF: DART's joint damping */
+    double no_load_speed;       /* rad/s */
+    double *scratch;            /* rows x n: the power of each step and joint */
 } mx28_servo;
 
 static double clip(double x, double lo, double hi) {
@@ -48,4 +52,66 @@ void mx28_apply_row(const mx28_servo *s, long row) {
         s->force[j] = force_log[j] = force;
         s->duty[j] = duty_log[j] = duty;
     }
+}
+
+/* numpy's pairwise sum of a contiguous float64 array (np.add.reduce: 8 accumulators per block of at
+   most 128, halves above), so that the energy is numpy's to the last bit. */
+static double pairwise_sum(const double *a, long n) {
+    if (n < 8) {
+        double sum = 0.0;
+        for (long i = 0; i < n; ++i) sum += a[i];
+        return sum;
+    }
+    if (n <= 128) {
+        double r[8], sum;
+        long i;
+        for (int k = 0; k < 8; ++k) r[k] = a[k];
+        for (i = 8; i < n - (n % 8); i += 8)
+            for (int k = 0; k < 8; ++k) r[k] += a[i + k];
+        sum = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; ++i) sum += a[i];
+        return sum;
+    }
+    long half = n / 2;
+    half -= half % 8;
+    return pairwise_sum(a, half) + pairwise_sum(a + half, n - half);
+}
+
+/* The bookkeeping of a control period of `steps` physics steps, as the episode's numpy does it:
+   out[0] the work sum |tau dq| (tau = force - damping dq/dt, DART's implicit damping at the step's
+   end speed), out[1] the largest power tau dq (NaN if any is), out[2] the steps with a servo at full
+   duty, out[3] the steps with a joint driving beyond its torque-speed line (2 % of stall left for
+   the Coulomb term). */
+void mx28_period(const mx28_servo *s, long steps, double dt, double *out) {
+    const long n = s->n;
+    double peak = 0.0;
+    long saturated = 0, outside = 0;
+    int peak_set = 0, peak_nan = 0;
+    for (long row = 0; row < steps; ++row) {
+        const double *q0 = s->q_log + row * n, *q1 = q0 + n;
+        const double *force = s->force_log + row * n, *duty = s->duty_log + row * n;
+        double *power = s->scratch + row * n;
+        double duty_max = 0.0;
+        int duty_nan = 0, beyond = 0;
+        for (long j = 0; j < n; ++j) {
+            double dq = q1[j] - q0[j];
+            double torque = force[j] - s->damping[j] * (dq / dt);
+            double p = torque * dq;
+            power[j] = p;
+            if (isnan(p)) peak_nan = 1;
+            else if (!peak_set || p > peak) { peak = p; peak_set = 1; }
+            double d = fabs(duty[j]);
+            if (isnan(d)) duty_nan = 1;
+            else if (j == 0 || d > duty_max) duty_max = d;
+            double omega = fabs(dq) / dt;
+            if (p > 0 && fabs(torque) > s->stall[j] * (1.02 - omega / s->no_load_speed)) beyond = 1;
+        }
+        if (!duty_nan && duty_max >= 1.0) ++saturated;
+        outside += beyond;
+    }
+    for (long k = 0; k < steps * n; ++k) s->scratch[k] = fabs(s->scratch[k]);
+    out[0] = 0.0 + pairwise_sum(s->scratch, steps * n);
+    out[1] = peak_nan ? NAN : peak;
+    out[2] = (double)saturated;
+    out[3] = (double)outside;
 }

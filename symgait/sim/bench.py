@@ -2,23 +2,26 @@
 
 Two measurements, each made in one run so that load from other processes falls on both sides:
 
-* The step: the episode runs as ``run_episode`` runs it (world build, placement, the servo law and
-  the energy integral every physics step, sensors, checks and the controller at the control rate,
-  records and metrics), except that each ``world.step()`` call is also timed on its own. So, on the
-  same model, the same number of steps and the very same physics:
+* The step: the episode runs as an evaluation runs it (``record=False``: world build, placement, the
+  servo law and the energy integral every physics step, the sensors the controller reads, checks and
+  the controller at the control rate, metrics), except that each ``world.step()`` call is also timed
+  on its own. So, on the same model, the same number of steps and the very same physics:
 
   - bare_step_us: mean wall time of ``world.step()`` alone;
   - episode_step_us: wall time of the whole episode divided by its physics steps (the two clock
     reads per step are counted in it);
   - ratio = episode_step_us / bare_step_us: what Python around the physics costs;
-  - realtime_factor: simulated seconds per wall-clock second of the episode.
+  - realtime_factor: simulated seconds per wall-clock second of the episode;
+  - ratio_recorded (and episode_step_us_recorded): the same for a recorded episode (``record=True``:
+    every sensor group, whatever the controller reads, and the time series), alternating.
 
 * The old model (with ``old_controller``): the same step measurement on ``WorldConfig.legacy()``,
   alternating with the current one: velocity_servo_episode_step_us, and cost_vs_velocity_servo, the
   current model's wall time per simulated second over the old one's.
 
 * The episode: a whole ``episode_duration`` episode (10 s) without records, as an evaluation runs
-  it, at the default fidelity and at the reference one (``WorldConfig.fidelity``), alternating:
+  it, at the default fidelity and at the reference one (``WorldConfig.fidelity``: every collision box
+  and the numpy servo law, the settings before issue 14; the same results bit for bit), alternating:
 
   - episodes_per_core_hour: 3600 / the median CPU seconds of one episode at the default fidelity;
   - episodes_per_core_hour_reference: the same at the reference fidelity;
@@ -81,9 +84,9 @@ def _run(config: WorldConfig, controller, duration: float, *, record: bool, time
     return result, bare[0]
 
 
-def _step_cost(config: WorldConfig, controller, steps: int):
+def _step_cost(config: WorldConfig, controller, steps: int, record: bool = False):
     start = time.perf_counter()
-    result, bare = _run(config, controller, steps * config.time_step, record=True, timed=True)
+    result, bare = _run(config, controller, steps * config.time_step, record=record, timed=True)
     wall = time.perf_counter() - start
     done = max(1, round(result.duration / config.time_step))
     return wall / done, bare / done, result
@@ -119,13 +122,16 @@ def bench_sim(*, steps: int = 4000, repeats: int = 3, controller=None, config: W
     reference = replace(config, fidelity="reference")
     controller = controller if controller is not None else StandingController()
     _check_controller(controller)
-    runs, old_runs = [], []
+    runs, recorded_runs, old_runs = [], [], []
     for _ in range(repeats):
         episode_s, bare_s, result = _step_cost(config, controller, steps)
         runs.append((episode_s / bare_s, episode_s, bare_s, result))
+        recorded_s, recorded_bare_s, _ = _step_cost(config, controller, steps, record=True)
+        recorded_runs.append((recorded_s / recorded_bare_s, recorded_s))
         if old_controller is not None:
             old_runs.append(_step_cost(WorldConfig.legacy(), old_controller, steps)[0])
     ratio, episode_s, bare_s, result = sorted(runs, key=lambda r: r[0])[len(runs) // 2]
+    ratio_recorded, recorded_s = sorted(recorded_runs)[len(recorded_runs) // 2]
     old = {}
     if old_runs:
         old_s = float(np.median(old_runs))
@@ -145,6 +151,8 @@ def bench_sim(*, steps: int = 4000, repeats: int = 3, controller=None, config: W
         "episode_step_us": episode_s * 1e6,
         "ratio": ratio,
         "realtime_factor": config.time_step / episode_s,
+        "episode_step_us_recorded": recorded_s * 1e6,
+        "ratio_recorded": ratio_recorded,
         "steps": steps,
         "repeats": repeats,
         "episode_fell": bool(result.fell),

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from symgait.robot import JOINT_NAMES
 
-__all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index"]
+__all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index", "SENSOR_GROUPS", "ALWAYS_MEASURED", "groups_read"]
 
 _CORNERS = ("fl", "fr", "rl", "rr")
 
@@ -52,3 +52,24 @@ def sensor_index(name: str) -> int:
         return _INDEX[name]
     except KeyError:
         raise ValueError(f"unknown sensor {name!r}; sensors are {', '.join(SENSOR_NAMES)}") from None
+
+
+# What the sensor model can leave out of an episode whose controller reads none of a group and which
+# is not recorded (``controller.sensor_inputs``; see ``symgait.sim._episode``). The CoM and the
+# clearances are always measured: the fall rule, the metrics and a task's stop rule read them.
+SENSOR_GROUPS: dict[str, tuple[str, ...]] = {
+    "imu": SENSOR_NAMES[:8],
+    "forces": SENSOR_NAMES[8:20],
+    "joints": SENSOR_NAMES[25:],
+}
+ALWAYS_MEASURED: tuple[str, ...] = SENSOR_NAMES[20:25]
+
+
+def groups_read(names) -> frozenset[str]:
+    """The sensor groups that hold any of ``names`` (sensor names; None: every group)."""
+    if names is None:
+        return frozenset(SENSOR_GROUPS)
+    names = set(names)
+    for name in names:
+        sensor_index(name)   # a clear error for an unknown name
+    return frozenset(group for group, members in SENSOR_GROUPS.items() if names.intersection(members))

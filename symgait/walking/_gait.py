@@ -167,6 +167,10 @@ class FormulaController:
                        for dof, side, idx, gain in spec.leg_slots()]
         self._inputs = [[(idx, sign) for _, idx, sign in side_input_table(side)] for side in SIDES]
         self._feedback = spec.uses_feedback
+        # What the targets depend on (the simulation measures only that when it records nothing).
+        used = {symbol.name for dof in LEG_DOFS for symbol in spec.formula(dof).free_symbols}
+        self.sensor_inputs = tuple(sorted({source for name in FEEDBACK_INPUTS if name in used
+                                           for source in FEEDBACK_SOURCES[name][:2]}))
 
     def reset(self) -> None:
         """Stateless: the phase is a function of time."""
