@@ -73,6 +73,10 @@ def test_fast_measures_what_the_reference_measures(world):
     topple = [run_episode(_Topple(), WorldConfig(fidelity=f, **world), 3.0, record=False).metrics()
               for f in ("reference", "fast")]
     assert topple[0] == topple[1]
+    # Unrecorded, "fast" measures only what the open-loop CPG reads; "reference" measures everything.
+    lean = [run_episode(baseline_controller(), WorldConfig(fidelity=f, **world), 2.0, record=False).metrics()
+            for f in ("reference", "fast")]
+    assert lean[0] == lean[1] == fast.metrics()
 
 
 def test_bench_reports_episodes_per_core_hour_for_both():
