@@ -351,3 +351,15 @@ def test_without_a_c_compiler_the_numpy_law_runs_with_a_warning_and_the_same_res
     assert "the compiled servo law is unavailable" in done.stderr and "numpy law runs instead" in done.stderr
     expected = run_episode(baseline_controller(), WorldConfig(), 1.0, seed=2).distance.hex()
     assert done.stdout.strip() == expected
+
+
+def test_an_unwritable_cache_builds_the_servo_law_in_the_temporary_directory(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")   # the cache root is a file: no directory can be made under it
+    script = ("import warnings; warnings.simplefilter('error')\n"
+              "from symgait.sim._kernel import servo_functions\n"
+              "print(servo_functions() is not None)\n")
+    env = {**__import__("os").environ, "SYMGAIT_CACHE": str(blocker), "TMPDIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "True", done.stderr
+    assert list(tmp_path.glob("symgait-kernels-*/_servo-*.so"))

@@ -67,8 +67,15 @@ def test_the_bench_is_bit_identical_in_this_process(tiny):
     assert serial["validation_worlds"] == tiny["validation_worlds"]
 
 
-def _episode(walked, velocity, fell=False):
-    return {"walked": walked, "fell": fell, "velocity": velocity}
+def _episode(walked, velocity, fell=False, cot=None):
+    return {"walked": walked, "fell": fell, "velocity": velocity, "cost_of_transport": cot}
+
+
+def test_a_gaits_cost_of_transport_is_the_median_of_the_worlds_it_walked():
+    gait = gait_validation([_episode(True, 0.05, cot=c) for c in (2.0, 3.0, 5.0)]
+                           + [_episode(False, 0.08, fell=True, cot=0.5), "lost"])
+    assert gait["cost_of_transport"] == 3.0    # the fall's 0.5 and the lost episode do not count
+    assert gait_validation([_episode(False, 0.0, fell=True, cot=1.0)])["cost_of_transport"] is None
 
 
 def test_a_gait_walks_at_80_percent_of_the_worlds_and_its_velocity_counts_the_falls():

@@ -162,7 +162,8 @@ class ValidationEpisode:
         velocity = float(r.velocity) if r.velocity is not None and math.isfinite(r.velocity) else 0.0
         return {"seed": seed, "walked": walked(r), "fell": bool(r.fell), "invalid": r.invalid or None,
                 "velocity": 0.0 if r.invalid else velocity,
-                "fall_time": None if r.fall_time is None else float(r.fall_time)}
+                "fall_time": None if r.fall_time is None else float(r.fall_time),
+                "cost_of_transport": None if r.cost_of_transport is None else float(r.cost_of_transport)}
 
 
 def _plain_spec(spec) -> tuple:
@@ -349,7 +350,14 @@ def gait_validation(episodes: list) -> dict:
     return {"walked": k, "episodes": n, "rate": k / n if n else 0.0, "interval": [lo, hi],
             "walks": n > 0 and k / n >= WALKS_RATE, "falls": sum(bool(e["fell"]) for e in rows),
             "failed": sum(bool(e.get("lost")) for e in rows),
-            "mean_velocity": sum(float(e["velocity"]) for e in rows) / n if n else 0.0}
+            "mean_velocity": sum(float(e["velocity"]) for e in rows) / n if n else 0.0,
+            # energy per weight and metre of the worlds it walked (a fall's is not a gait's)
+            "cost_of_transport": _median([e.get("cost_of_transport") for e in rows if e["walked"]])}
+
+
+def _median(values):
+    values = [float(v) for v in values if v is not None]
+    return statistics.median(values) if values else None
 
 
 def run_outcome(checks: list, cpg_velocity: float) -> dict:
@@ -390,6 +398,11 @@ def _validate(runs: list, run_map, task, validated: dict, cpg: dict) -> None:
                       for (spent, _, fell), (_, v) in zip(r["trace"], checks)]
 
 
+def _cot(v: dict) -> str:
+    cot = v.get("cost_of_transport")   # absent in benches run before it was recorded
+    return "-" if cot is None else f"{cot:.3g}"
+
+
 def _rate(v: dict) -> str:
     return f"{v['walked']}/{v['episodes']} ({v['interval'][0]:.2f}-{v['interval'][1]:.2f})"
 
@@ -424,14 +437,14 @@ def search_markdown(result: dict, command: str) -> str:
                      f"{to_walk} | {s['median_episodes']:.0f} |")
     lines.append(f"\nPer run (its final best gait on the {n} held-out worlds):\n")
     lines.append("| method | start | seed | episodes | worlds walked (95 % interval) | mean velocity (m/s) | falls | "
-                 "success | episodes to walking |")
-    lines.append("|---|---|---|---|---|---|---|---|---|")
+                 "cost of transport (median, walked worlds) | success | episodes to walking |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
     for r in result["runs"]:
         to_walk = "-" if r["episodes_to_walking"] is None else f"{r['episodes_to_walking']:.0f}"
         b = r["best"]
         lines.append(f"| {r['method']} | {r['start']} | {r['seed']} | {r['episodes']:.0f} | {_rate(b)} | "
-                     f"{b['mean_velocity']:.4f} | {b['falls']}/{b['episodes']} | {'yes' if r['success'] else 'no'} | "
-                     f"{to_walk} |")
+                     f"{b['mean_velocity']:.4f} | {b['falls']}/{b['episodes']} | {_cot(b)} | "
+                     f"{'yes' if r['success'] else 'no'} | {to_walk} |")
     lines.append(f"| CPG (hand-tuned) | - | - | - | {_rate(cpg)} | {cpg['mean_velocity']:.4f} | "
-                 f"{cpg['falls']}/{cpg['episodes']} | - | - |")
+                 f"{cpg['falls']}/{cpg['episodes']} | {_cot(cpg)} | - | - |")
     return "\n".join(lines) + "\n"

@@ -9,6 +9,8 @@ warning: slower, the same results.
 from __future__ import annotations
 
 import ctypes
+import os
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -41,8 +43,12 @@ def servo_functions():
     if not _tried:
         _tried = True
         try:
-            library = ctypes.CDLL(str(ccompile.compile_shared_library(
-                [_SOURCE], cache=ccompile.cache_root() / "kernels")))
+            try:
+                path = ccompile.compile_shared_library([_SOURCE], cache=ccompile.cache_root() / "kernels")
+            except ccompile.CacheNotWritable:   # a read-only home: the system's temporary directory
+                path = ccompile.compile_shared_library(
+                    [_SOURCE], cache=Path(tempfile.gettempdir()) / f"symgait-kernels-{os.getuid()}")
+            library = ctypes.CDLL(str(path))
             apply_row, period = library.mx28_apply_row, library.mx28_period
         except (ccompile.CBuildError, OSError, AttributeError) as exc:
             warnings.warn(f"symgait: the compiled servo law is unavailable ({exc}); the numpy law runs "
