@@ -44,10 +44,11 @@ def cache_dir() -> Path:
 def compile_shared_library(sources: list[Path], *, extra_flags: tuple[str, ...] = (),
                            cache: Path | None = None) -> Path:
     """Compile C sources (with headers beside them) to a cached shared library; return its path."""
-    find_compiler()
     try:
         return ccompile.compile_shared_library(sources, extra_flags=extra_flags,
                                                cache=Path(cache) if cache is not None else cache_dir())
+    except ccompile.CompilerNotFound as exc:
+        raise CompilerNotFoundError(f"{exc}, or use the Python export (--lang python)") from None
     except ccompile.CompileFailed as exc:
         raise CompileError(str(exc)) from None
     except ccompile.CBuildError as exc:

@@ -2,8 +2,8 @@
 
 It computes what ``MX28Actuators.apply`` computes, bit for bit (``tests/test_actuator.py`` checks
 both on the same inputs), for a quarter of the numpy law's cost per physics step (DART's own calls
-included): on 26-vectors numpy's per-call overhead is the cost. Where no C compiler is, or the build fails, the numpy law runs instead, with a
-warning: slower, the same results.
+included): on 26-vectors numpy's per-call overhead is the cost. Where no C compiler is, or the build
+fails, the numpy law runs instead, with a warning: slower, the same results.
 """
 
 from __future__ import annotations

@@ -62,8 +62,8 @@ _Q0 = sensor_index("q_" + JOINT_NAMES[0])  # joint angles are the last 20 entrie
 if (_ROLL, _GYRO, _ACC, _LOAD, _FSR, _COP, _COM, _CLEAR, _Q0) != (0, 2, 5, 8, 10, 18, 20, 23, 25):
     raise ImportError("symgait.sim._sensing: read() assumes the SENSOR_NAMES order of roll .. clear_r")
 _WORLD = dart.dynamics.Frame.World()
-_NO_IMU = (math.nan,) * (_LOAD - _ROLL)          # roll .. acc_z of an episode that does not read them
-_NO_FORCES = (math.nan,) * (_COM - _LOAD)        # load_l .. cop_y
+_NO_IMU = (math.nan,) * len(SENSOR_GROUPS["imu"])          # what an episode that reads none of them reads
+_NO_FORCES = (math.nan,) * len(SENSOR_GROUPS["forces"])
 
 
 @dataclass(frozen=True)
@@ -401,7 +401,8 @@ class Sensors:
         total = sx = sy = 0.0
         contacts = []
         append = contacts.append
-        # A sole's v and w are worked out only once its u (then its v) is inside the rectangle.
+        # A sole's v and w are worked out only once its u (then its v) is inside the rectangle. The two
+        # soles are written out, with their moments in locals: a loop over them costs 40 % more per tick.
         for px, py, pz, fn in self._points:
             total += fn
             sx += fn * px

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from symgait.robot import JOINT_NAMES
 
-__all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index", "SENSOR_GROUPS", "ALWAYS_MEASURED", "groups_read"]
+__all__ = ["SENSOR_NAMES", "N_SENSORS", "sensor_index", "SENSOR_GROUPS", "groups_read"]
 
 _CORNERS = ("fl", "fr", "rl", "rr")
 
@@ -58,11 +58,10 @@ def sensor_index(name: str) -> int:
 # is not recorded (``controller.sensor_inputs``; see ``symgait.sim._episode``). The CoM and the
 # clearances are always measured: the fall rule, the metrics and a task's stop rule read them.
 SENSOR_GROUPS: dict[str, tuple[str, ...]] = {
-    "imu": SENSOR_NAMES[:8],
-    "forces": SENSOR_NAMES[8:20],
-    "joints": SENSOR_NAMES[25:],
+    "imu": SENSOR_NAMES[:_INDEX["load_l"]],
+    "forces": SENSOR_NAMES[_INDEX["load_l"]:_INDEX["com_x"]],
+    "joints": SENSOR_NAMES[_INDEX["clear_r"] + 1:],
 }
-ALWAYS_MEASURED: tuple[str, ...] = SENSOR_NAMES[20:25]
 
 
 def groups_read(names) -> frozenset[str]:
