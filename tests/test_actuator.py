@@ -17,7 +17,7 @@ from symgait.robot import JOINT_NAMES, N_JOINTS, joint_index
 from symgait.sim import (ConfigError, MX28Actuators, MX28Params, Randomization, SensorParams, Simulation,
                          WorldConfig, episode_seed, run_episode)
 from symgait.sim.bench import StandingController
-from symgait.walking import baseline_controller
+from symgait.walking import FormulaController, baseline_controller, hand_tuned_spec
 
 PARAMS = MX28Params()
 
@@ -363,3 +363,50 @@ def test_an_unwritable_cache_builds_the_servo_law_in_the_temporary_directory(tmp
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0 and done.stdout.strip() == "True", done.stderr
     assert list(tmp_path.glob("symgait-kernels-*/_servo-*.so"))
+
+
+# The compiled stepper (sim/_stepper.c) runs a control period's physics steps from C.
+
+def test_the_compiled_stepper_is_built_here():
+    from symgait.sim._kernel import stepper_function
+
+    assert stepper_function() is not None   # Python.h is part of the test environment
+
+
+def test_an_episode_is_the_same_stepped_from_c_or_from_python(monkeypatch):
+    from symgait.sim import _actuator
+
+    config = WorldConfig(randomization=Randomization(push_force=15.0, push_window=(0.5, 0.8)))
+    spec = hand_tuned_spec("cpg-short-fb")   # recorded, every sensor: the stepper samples the foot forces
+    results = []
+    for stepper in (_actuator.stepper_function, lambda: None):   # None: the Python loop, compiled law
+        monkeypatch.setattr(_actuator, "stepper_function", stepper)
+        for record in (True, False):
+            results.append(run_episode(FormulaController(spec), config, 1.5, seed=4, record=record))
+    c_recorded, c_unrecorded, py_recorded, py_unrecorded = results
+    assert c_recorded.timeseries.equals(py_recorded.timeseries)
+    for a, b in ((c_recorded, py_recorded), (c_unrecorded, py_unrecorded)):
+        assert (a.distance, a.energy, a.peak_power, a.envelope_fraction) == \
+               (b.distance, b.energy, b.peak_power, b.envelope_fraction)
+
+
+def test_the_stepper_calls_the_step_hook_at_every_physics_step_and_passes_its_exceptions_on():
+    calls = []
+
+    def counting(step):
+        def counted():
+            calls.append(1)
+            step()
+        return counted
+    Simulation(WorldConfig()).run(baseline_controller(), 0.4, record=False, step_hook=counting)
+    assert len(calls) == 400
+
+    def failing(step):
+        def fail():
+            if len(calls) > 450:
+                raise KeyboardInterrupt("stop here")
+            calls.append(1)
+            step()
+        return fail
+    with pytest.raises(KeyboardInterrupt, match="stop here"):
+        Simulation(WorldConfig()).run(baseline_controller(), 0.4, record=False, step_hook=failing)

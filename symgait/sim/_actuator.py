@@ -38,7 +38,7 @@ import numpy as np
 
 _clip = np._core.umath.clip if hasattr(np, "_core") else np.core.umath.clip  # the ufunc itself
 
-from ._kernel import ServoState, servo_functions
+from ._kernel import ServoState, servo_functions, stepper_function
 from ._params import check_numbers, sources
 
 __all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators"]
@@ -152,6 +152,7 @@ class MX28Actuators:
         self.damping = np.zeros(n)
         self.damping[self.dofs] = stall[self.dofs] / params.no_load_speed + params.viscous_friction
         self._goal = np.zeros(n)
+        self._omega = np.zeros(n)    # the velocities the compiled law reads
         self.duty = self._error      # the duty of every joint after apply() (a view, reused)
         for i in self.dofs:
             dof = skeleton.getDof(int(i))
@@ -212,11 +213,49 @@ class MX28Actuators:
         functions = servo_functions() if self._compiled else None
         if functions is None:
             return _python_rows(self, q_log, force_log, duty_log, dt)
-        apply_row, period_function = functions
+        apply_row, _ = functions
+        pointer, period = self._compiled_state(q_log, force_log, duty_log, dt)
+        omega = self._omega
+        velocities, set_forces, force = self._skeleton.getVelocities, self._skeleton.setForces, self.force
+
+        def before(i, _keep=period):   # the period closure keeps the state's buffers alive
+            omega[:] = velocities()
+            apply_row(pointer, i)
+            set_forces(force)
+        return before, None, period
+
+    def stepper(self, q_log: np.ndarray, force_log: np.ndarray, duty_log: np.ndarray, dt: float, *, step,
+                sample=None, sample_mask=None):
+        """The physics steps of a control period: ``(run, period)``.
+
+        ``run(i0, i1, pre)`` makes steps i0 .. i1 - 1 of the period: each logs the positions in
+        ``q_log[i]``, writes the law's forces, calls ``pre()`` (unless None), ``step()``, and
+        ``sample()`` where ``sample_mask[i]``. ``period`` is ``bind``'s. The compiled stepper
+        (``_stepper.c``) where it is built and the law is compiled, else a Python loop over ``bind``:
+        the same calls in the same order, so the same numbers.
+        """
+        mask = np.zeros(force_log.shape[0], dtype=np.uint8) if sample_mask is None else \
+            np.ascontiguousarray(sample_mask, dtype=np.uint8)
+        run_c = stepper_function() if self._compiled else None
+        if run_c is None:
+            return _python_stepper(self.bind(q_log, force_log, duty_log, dt), self._skeleton.getPositions,
+                                   q_log, step, sample, mask)
+        pointer, period = self._compiled_state(q_log, force_log, duty_log, dt)
+        skeleton, force = self._skeleton, self.force
+        args = (skeleton.getPositions, skeleton.getVelocities, skeleton.setForces, force, step)
+        sample, mask_pointer = (None, None) if sample is None else (sample, mask.ctypes.data)
+
+        def run(i0, i1, pre=None, _keep=(period, mask)):
+            run_c(pointer, i0, i1, *args, pre, sample, mask_pointer)
+        return run, period
+
+    def _compiled_state(self, q_log, force_log, duty_log, dt):
+        """The compiled law's state on these logs: (its address, the period function keeping it)."""
+        _, period_function = servo_functions()
         for log in (q_log, force_log, duty_log):
             if log.dtype != np.float64 or not log.flags.c_contiguous or log.shape[-1] != self.force.size:
                 raise ValueError("the servo law's logs must be C-contiguous float64 rows of every DOF")
-        omega, scratch, out = np.zeros_like(self.force), np.zeros_like(force_log), np.zeros(4)
+        omega, scratch, out = self._omega, np.zeros_like(force_log), np.zeros(4)
         state = ServoState(
             n=self.force.size, goal=self._goal.ctypes.data, omega=omega.ctypes.data,
             stall=self._stall.ctypes.data, gain=self._gain.ctypes.data, coulomb=self._coulomb.ctypes.data,
@@ -226,18 +265,29 @@ class MX28Actuators:
             no_load_speed=self.no_load_speed, scratch=scratch.ctypes.data)
         keep = (state, omega, scratch, q_log, force_log, duty_log)   # the state holds their addresses
         pointer, out_pointer, steps = ctypes.addressof(state), out.ctypes.data, force_log.shape[0]
-        velocities, set_forces, force = self._skeleton.getVelocities, self._skeleton.setForces, self.force
-
-        def before(i, _keep=keep):
-            omega[:] = velocities()
-            apply_row(pointer, i)
-            set_forces(force)
 
         def period(_keep=keep):
             period_function(pointer, steps, dt, out_pointer)
             work, peak, saturated, outside = out.tolist()
             return work, peak, int(saturated), int(outside)
-        return before, None, period
+        return pointer, period
+
+
+def _python_stepper(bound, positions, q_log, step, sample, mask):
+    before, after, period = bound
+
+    def run(i0, i1, pre=None):
+        for i in range(i0, i1):
+            q_log[i] = positions()
+            before(i)
+            if pre is not None:
+                pre()
+            step()
+            if after is not None:
+                after(i)
+            if sample is not None and mask[i]:
+                sample()
+    return run, period
 
 
 def _python_rows(actuators, q_log, force_log, duty_log, dt):
@@ -318,6 +368,12 @@ class VelocityServos:
     def bind(self, q_log, force_log, duty_log, dt):
         """As ``MX28Actuators.bind`` (the numpy law: this model is kept for old runs only)."""
         return _python_rows(self, q_log, force_log, duty_log, dt)
+
+    def stepper(self, q_log, force_log, duty_log, dt, *, step, sample=None, sample_mask=None):
+        """As ``MX28Actuators.stepper``, in Python."""
+        mask = np.zeros(force_log.shape[0], dtype=np.uint8) if sample_mask is None else sample_mask
+        return _python_stepper(self.bind(q_log, force_log, duty_log, dt), self._skeleton.getPositions,
+                               q_log, step, sample, mask)
 
 
 ACTUATOR_MODELS = ("mx28", "velocity-servo")

@@ -51,6 +51,7 @@ MAX_DURATION = 3600.0   # s of simulated time per episode
 MAX_SPEED = 200.0       # rad/s or m/s: faster means the state blew up
 _WORLD_HALF_WIDTH = 2.5  # m: the ground is 6 m wide
 _RECORD_EXTRA = ("force_total", "sole_x_l", "sole_x_r", "roll_true", "pitch_true")
+_add_reduce = np.add.reduce   # ndarray.sum() without its Python wrapper (as costly as the sum)
 
 
 _COM_X, _CLEAR_L = sensor_index("com_x"), sensor_index("clear_l")
@@ -156,7 +157,7 @@ def _targets_or_reason(raw, t: float):
         if q.shape != (N_JOINTS,):
             return None, (f"controller returned targets of shape {q.shape} at t={t:.3f} s; "
                           f"expected {N_JOINTS} in JOINT_NAMES order")
-    if not math.isfinite(q.sum()):  # the sum is finite only if every entry is
+    if not math.isfinite(_add_reduce(q)):  # the sum is finite only if every entry is
         bad = ~np.isfinite(q)
         return None, f"controller returned a non-finite target for {JOINT_NAMES[int(np.argmax(bad))]} at t={t:.3f} s"
     return q, None
@@ -302,14 +303,17 @@ class _Episode:
         targets = start
         step = world.step if self.step_hook is None else self.step_hook(world.step)
         positions = skeleton.getPositions
-        before_step, after_step, period_stats = actuators.bind(q_log, force_log, duty_log, dt)
-        sample_mask = ((False,) * steps_per_control if config.sensors is None or not sensors.forces_on
-                       else config.sensors.force_sample_mask(steps_per_control))
-        sample_forces = sensors.sample_forces
+        sampling = config.sensors is not None and sensors.forces_on
+        run_steps, period_stats = actuators.stepper(
+            q_log, force_log, duty_log, dt, step=step, sample=sensors.sample_forces if sampling else None,
+            sample_mask=config.sensors.force_sample_mask(steps_per_control) if sampling else None)
         latency = config.latency_steps
         pending = []              # (physics step at which it acts, goal vector), oldest first
         push_step, push_end = _push_steps(physics.draw, config.randomization, dt)
-        torso = model.torso
+        torso, push_force, no_offset = model.torso, physics.draw.push, np.zeros(3)
+
+        def push():
+            torso.addExtForce(push_force, no_offset, False, True)
         n_step = 0
 
         row = 0
@@ -355,20 +359,23 @@ class _Episode:
             pending.append((n_step + latency, new_goal))
             target_log[row - 1] = targets
             # The physics steps of one control period; their positions, forces and duties are logged
-            # for the period's energy and envelope figures (the actuators' period_stats).
-            for i in range(steps_per_control):
-                if pending and pending[0][0] <= n_step:
+            # for the period's energy and envelope figures (the actuators' period_stats). They run in
+            # stretches between the events inside the period: a pending goal taking effect, a push.
+            i = 0
+            while i < steps_per_control:
+                now = n_step + i
+                if pending and pending[0][0] <= now:
                     actuators.set_goal(pending.pop(0)[1])
-                q_log[i] = positions()
-                before_step(i)
-                if push_step <= n_step < push_end:
-                    torso.addExtForce(physics.draw.push, np.zeros(3), False, True)
-                step()
-                if after_step is not None:
-                    after_step(i)
-                n_step += 1
-                if sample_mask[i]:
-                    sample_forces()
+                end = steps_per_control if not pending else min(steps_per_control, pending[0][0] - n_step)
+                pushing = push_step <= now < push_end
+                if pushing:
+                    end = min(end, push_end - n_step)
+                elif now < push_step:
+                    end = min(end, push_step - n_step)
+                end = max(end, i + 1)
+                run_steps(i, end, push if pushing else None)
+                i = end
+            n_step += steps_per_control
             q_log[steps_per_control] = positions()
             period_work, period_peak, period_saturated, period_outside = period_stats()
             work += period_work

@@ -48,6 +48,8 @@ from ._model import ACCELEROMETER_OFFSET
 from ._params import check_numbers, sources
 from .observation import N_SENSORS, SENSOR_GROUPS, sensor_index
 
+_add_reduce = np.add.reduce   # ndarray.sum() without its Python wrapper (as costly as the sum)
+
 __all__ = ["Sensors", "SensorParams", "neutral_observation", "GRAVITY"]
 
 GRAVITY = 9.81
@@ -335,7 +337,7 @@ class Sensors:
             obs[_Q0:] = math.nan
         # For the episode's blow-up check: a sum (and a dot product) is finite only if every entry is.
         velocities = skeleton.getVelocities()
-        self.state_sum = float(positions.sum())
+        self.state_sum = float(_add_reduce(positions))
         self.speed = math.sqrt(float(velocities @ velocities))
         return obs
 

@@ -9,24 +9,7 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef struct {
-    long n;                     /* DOFs of the skeleton */
-    const double *goal;         /* goal positions (n) */
-    const double *omega;        /* this step's joint velocities (n) */
-    const double *stall;        /* N m per DOF (0 off the servos) */
-    const double *gain;         /* duty per rad of error (0 off the servos) */
-    const double *coulomb;      /* N m per DOF */
-    double half_play;           /* rad: half the backlash */
-    double res, inv_res;        /* encoder resolution (rad) and its inverse; res 0: no encoder */
-    double inv_omega_s;         /* 1 / friction smoothing speed */
-    double *force, *duty;       /* outputs (n) */
-    const double *q_log;        /* rows of n positions */
-    double *force_log, *duty_log;
-    /* the period's bookkeeping (mx28_period) */
-    const double *damping;      /* N m s/rad per DOF: DART's joint damping */
-    double no_load_speed;       /* rad/s */
-    double *scratch;            /* rows x n: the power of each step and joint */
-} mx28_servo;
+#include "_servo.h"
 
 static double clip(double x, double lo, double hi) {
     double m = isnan(x) ? x : (x > lo ? x : lo);

@@ -1,0 +1,28 @@
+/* The state of the compiled MX-28 servo law (_servo.c) and of its period stepper (_stepper.c):
+   addresses of numpy buffers and the law's constants, laid out as symgait.sim._kernel.ServoState. */
+#ifndef SYMGAIT_SERVO_H
+#define SYMGAIT_SERVO_H
+
+typedef struct {
+    long n;                     /* DOFs of the skeleton */
+    const double *goal;         /* goal positions (n) */
+    double *omega;              /* this step's joint velocities (n) */
+    const double *stall;        /* N m per DOF (0 off the servos) */
+    const double *gain;         /* duty per rad of error (0 off the servos) */
+    const double *coulomb;      /* N m per DOF */
+    double half_play;           /* rad: half the backlash */
+    double res, inv_res;        /* encoder resolution (rad) and its inverse; res 0: no encoder */
+    double inv_omega_s;         /* 1 / friction smoothing speed */
+    double *force, *duty;       /* outputs (n) */
+    double *q_log;              /* rows of n positions (the stepper writes them) */
+    double *force_log, *duty_log;
+    /* the period's bookkeeping (mx28_period) */
+    const double *damping;      /* N m s/rad per DOF: DART's joint damping */
+    double no_load_speed;       /* rad/s */
+    double *scratch;            /* rows x n: the power of each step and joint */
+} mx28_servo;
+
+void mx28_apply_row(const mx28_servo *s, long row);
+void mx28_period(const mx28_servo *s, long steps, double dt, double *out);
+
+#endif
