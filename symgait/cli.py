@@ -222,6 +222,9 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--early-stop/--no-early-stop", default=None,
               help="End hopeless episodes early (no forward progress after 4 s, or 1 m sideways), "
                    "scored as a fall (default: on).")
+@click.option("--skip-after-fall/--all-worlds", default=None,
+              help="With --episodes K > 1, run no more of a condition's worlds after a fall there, each scored "
+                   "as the fall (default: the preset's, on in quick).")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--feedback/--no-feedback", default=None, help="Allow sensory leaves (default: the preset's).")
 @click.option("--slope", type=float, default=None, help="Evolve on this slope (degrees) instead of the preset's ground.")
@@ -246,7 +249,7 @@ def _variation_weights(pairs) -> dict | None:
               help="Run directory (default: runs/<preset>-seed<S>-<time>).")
 @click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
-def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, seed, feedback, slope, stride_duration, duration, fall_penalty,
+def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
            early_fall_penalty, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
            dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
@@ -269,7 +272,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
         if resume:
             given = {"--population": population, "--generations": generations, "--slope": slope,
                      "--budget": budget, "--screen": screen, "--tune": tune or None, "--episodes": episodes,
-                     "--early-stop/--no-early-stop": early_stop, "--stride-duration": stride_duration, "--duration": duration,
+                     "--early-stop/--no-early-stop": early_stop,
+                     "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
                      "--seed-gait": seed_gait, "--aggregate": aggregate,
                      "--scaled-inputs": scaled_inputs or None, "--variation": variation or None}
@@ -287,7 +291,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                                             seed_gait=seed_gait, aggregate=aggregate,
                                             scaled_inputs=scaled_inputs, variation=_variation_weights(variation),
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
-                                            early_stop=early_stop is not False)
+                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall)
             if run_dir is None:
                 import datetime as dt
 

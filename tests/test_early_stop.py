@@ -13,8 +13,8 @@ from symgait.evolution import GaitFitness
 from symgait.gp import Genome
 from symgait.sim import Simulation, WorldConfig
 from symgait.sim.bench import StandingController
-from symgait.walking import (EarlyStop, WalkTask, baseline_controller, baseline_spec, episode_score,
-                             genome_from_gait, make_task)
+from symgait.walking import (EarlyStop, FormulaController, WalkTask, baseline_controller, baseline_spec,
+                             episode_score, gait_from_formulas, genome_from_gait, make_task)
 
 
 @pytest.fixture(scope="module")
@@ -117,3 +117,47 @@ def test_the_cli_turns_the_rule_off_and_refuses_it_on_resume(tmp_path, capsys):
     assert main(["evolve", "--resume", "--no-early-stop", "--run-dir", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "early-stop" in err and not (tmp_path / "x").exists()
+
+
+# skip_after_fall: with K worlds per condition, none after a fall (or a stop) is run.
+
+def _walker_and_stander(task):
+    walker = Genome.from_formulas(genome_from_gait(task, baseline_spec()), task.evolved_dofs)
+    stander = Genome.from_formulas({dof: sympy.Float(0.0) for dof in task.evolved_dofs}, task.evolved_dofs)
+    return walker, stander
+
+
+def test_after_a_stop_the_other_worlds_are_not_run_and_score_as_it():
+    kwargs = dict(duration=5.0, posture=dict(baseline_spec().posture), episodes=3, world_seed=2)
+    skipping, running = make_task("flat", skip_after_fall=True, **kwargs), make_task("flat", **kwargs)
+    walker, stander = _walker_and_stander(skipping)
+    fitness, metrics = GaitFitness(skipping)(stander)
+    assert metrics["skipped"] == 2 and metrics["cost"] == 1.0 and metrics["stops"] == 1
+    assert metrics["simulated_seconds"] == pytest.approx(4.0, abs=0.008) and metrics["planned_seconds"] == 15.0
+    controller = FormulaController(gait_from_formulas(skipping, [stander[d] for d in skipping.evolved_dofs]))
+    first = Simulation(WorldConfig()).run(controller, 5.0, record=False, seed=skipping.episode_seeds(0)[0],
+                                          stop=skipping.early_stop)
+    assert fitness == episode_score(first, skipping)   # the two worlds not run score as this one
+    full_fitness, full = GaitFitness(running)(stander)
+    assert full["cost"] == 3.0 and "skipped" not in full
+    # A gait that walks every world is scored as before, all K run.
+    assert GaitFitness(skipping)(walker)[0] == GaitFitness(running)(walker)[0]
+    assert GaitFitness(skipping)(walker)[1]["skipped"] == 0
+
+
+def test_the_quick_preset_skips_and_the_cli_turns_it_off_but_not_on_resume(tmp_path, capsys):
+    from symgait.cli import main
+    from symgait.evolution import settings_from_preset
+
+    assert settings_from_preset("quick").task.skip_after_fall
+    assert not settings_from_preset("quick", skip_after_fall=False).task.skip_after_fall
+    assert not settings_from_preset("flat").task.skip_after_fall
+    data = make_task("flat", skip_after_fall=True).to_dict()
+    assert WalkTask.from_dict(json.loads(json.dumps(data))).skip_after_fall
+    del data["skip_after_fall"]   # a task saved before the rule ran every world
+    assert not WalkTask.from_dict(data).skip_after_fall
+    with pytest.raises(ValueError, match="skip_after_fall"):
+        make_task("flat", skip_after_fall="yes")
+    assert main(["evolve", "--resume", "--all-worlds", "--run-dir", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "all-worlds" in err and not (tmp_path / "x").exists()

@@ -29,6 +29,16 @@ def _simulation(config):
     return sim
 
 
+def _condition_score(runs, task: WalkTask) -> float:
+    """The mean score of a condition's K worlds; one not run (``skip_after_fall``) scores as the last
+    that was, the fall."""
+    total = sum(episode_score(r, task) for r in runs)
+    missing = task.episodes - len(runs)
+    if missing:
+        total += missing * episode_score(runs[-1], task)
+    return total / task.episodes
+
+
 def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
     """(fitness, metrics, episode results) of a GaitSpec on the task's conditions.
 
@@ -39,9 +49,14 @@ def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
     per_condition = []
     for index, config in enumerate(task.world_configs()):
         sim = _simulation(config)
-        per_condition.append([sim.run(controller, task.duration, record=False, seed=seed, stop=task.early_stop)
-                              for seed in task.episode_seeds(index)])
-    scores = [sum(episode_score(r, task) for r in runs) / len(runs) for runs in per_condition]
+        runs = []
+        for seed in task.episode_seeds(index):
+            runs.append(sim.run(controller, task.duration, record=False, seed=seed, stop=task.early_stop))
+            if task.skip_after_fall and (runs[-1].fell or runs[-1].stopped is not None or runs[-1].invalid):
+                break
+        per_condition.append(runs)
+    scores = [_condition_score(runs, task) for runs in per_condition]
+    skipped = sum(task.episodes - len(runs) for runs in per_condition)
     fitness = task_fitness(scores, task)
     results = [runs[0] for runs in per_condition] + [r for runs in per_condition for r in runs[1:]]
     metrics = {key: plain(getattr(results[0], key)) for key in EPISODE_METRICS}
@@ -49,10 +64,13 @@ def evaluate_gait(task: WalkTask, spec) -> tuple[float, dict, list]:
         metrics["distances"] = [plain(r.distance) for r in results[:len(per_condition)]]
     if len(results) > 1:
         metrics["falls"] = sum(bool(r.fell) for r in results)
-    if task.early_stop is not None:  # what the rule saved: episodes it ended, seconds simulated
+    if task.skip_after_fall:
+        metrics["skipped"] = skipped
+    if task.early_stop is not None:  # what the rules saved: episodes ended, seconds simulated
         metrics["stops"] = sum(r.stopped is not None for r in results)
         metrics["simulated_seconds"] = float(sum(r.duration for r in results))
-        metrics["planned_seconds"] = float(len(results) * task.duration)
+        # Every world of every condition, as a run without either rule simulates them.
+        metrics["planned_seconds"] = float(task.n_conditions * task.episodes * task.duration)
     return fitness, metrics, results
 
 

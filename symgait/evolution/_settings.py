@@ -127,7 +127,7 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # its best gait walked that world and fell in the 9 others of 10 held-out 30 s episodes; on 3, its best
 # walked 10 of 10 held-out worlds (results/main_command/).
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0, "episodes": 3}, 40, 16, False),
+    "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True}, 40, 16, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),
@@ -145,7 +145,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          grammar: str = "motion", round_offspring: bool = False,
                          budget: float | None = None, screen: float | None = None,
                          tune: bool | TuningConfig = False, episodes: int | None = None,
-                         early_stop: bool = True) -> EvolveSettings:
+                         early_stop: bool = True, skip_after_fall: bool | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
@@ -162,6 +162,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     episodes: randomised episodes per condition (default: the preset's, 3 for quick, 1 for the others); their worlds come from the run's seed.
     early_stop: end hopeless episodes early by the task's rule (``symgait.walking.EarlyStop``: no
         forward progress, out of the corridor), scored as a fall then; False runs every episode whole.
+    skip_after_fall: with K > 1, run no more of a condition's worlds after a fall there, scoring each as
+        the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick, off in the others).
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -177,6 +179,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["episodes"] = episodes
     if not early_stop:
         overrides["early_stop"] = None
+    if skip_after_fall is not None:
+        if not isinstance(skip_after_fall, bool):
+            raise SettingsError(f"skip_after_fall must be true or false, got {skip_after_fall!r}")
+        overrides["skip_after_fall"] = skip_after_fall
     if duration is not None:
         overrides["duration"] = duration
     if stride_duration is not None:

@@ -16,7 +16,11 @@ the course) of the episode score
 
 and an invalid episode (NaN targets, exploding state) scores ``INVALID_SCORE``. With ``episodes`` K > 1
 a condition's score is the mean over K randomised worlds, the worlds of episode k of condition c drawn
-from ``episode_seed(world_seed, c, k)``: every genome of a run meets the same worlds. The stride
+from ``episode_seed(world_seed, c, k)``: every genome of a run meets the same worlds. With
+``skip_after_fall``, the worlds are run in that order and those after the first fall (or early stop)
+are not run: each scores as the fall did. A gait that falls in one world does not walk (the rate of
+``symgait.walking._rates``), so the rest of its worlds are spent on a genome that selection ranks
+among the fallers either way; the rule scores it no better than its fall. The stride
 duration is fixed by the task: GP searches the formulas only. ``sim_model`` names the simulation model
 that scores the task (``symgait.sim.SIM_MODELS``; runs made before the MX-28 model (15 December 2026) were scored by the
 velocity-servo model). This text is saved with every run.
@@ -97,6 +101,9 @@ class WalkTask:
     # The termination rule of hopeless episodes (None: every episode runs its whole length, as every
     # run made before the rule did).
     early_stop: EarlyStop | None = EarlyStop()
+    # With K > 1: a condition's worlds after one where the gait fell (was stopped, went invalid) are not run, and
+    # each scores as that one (False, as every run before 17 December 2026: all K are run).
+    skip_after_fall: bool = False
 
     def __post_init__(self):
         if isinstance(self.early_stop, dict):
@@ -104,6 +111,8 @@ class WalkTask:
         if self.early_stop is not None and not isinstance(self.early_stop, EarlyStop):
             raise ValueError(f"early_stop must be null or an object of after, min_velocity, corridor, "
                              f"got {self.early_stop!r}")
+        if not isinstance(self.skip_after_fall, bool):
+            raise ValueError(f"skip_after_fall must be true or false, got {self.skip_after_fall!r}")
         if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or not 1 <= self.episodes <= 1000:
             raise ValueError(f"episodes (randomised episodes per condition) must be an integer >= 1, got {self.episodes!r}")
         if isinstance(self.world_seed, bool) or not isinstance(self.world_seed, int) or self.world_seed < 0:
