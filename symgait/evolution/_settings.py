@@ -125,9 +125,10 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # name -> (task name, task overrides, population, generations, feedback)
 # quick, the README's main command, scores every genome on 3 randomised worlds: trained on one world,
 # its best gait walked that world and fell in the 9 others of 10 held-out 30 s episodes; on 3, its best
-# walked 10 of 10 held-out worlds (results/main_command/).
+# walked 10 of 10 held-out worlds (results/main_command/). Skipping the worlds after a fall made its
+# 16 generations 1.4 times cheaper (seed 0: 662 s against 905 s on 2 cores); 14 keep it within 10 min.
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True}, 40, 16, False),
+    "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True}, 40, 14, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),
