@@ -224,7 +224,7 @@ def _variation_weights(pairs) -> dict | None:
                    "scored as a fall (default: on).")
 @click.option("--skip-after-fall/--all-worlds", default=None,
               help="With --episodes K > 1, run no more of a condition's worlds after a fall there, each scored "
-                   "as the fall (default: the preset's, on in quick).")
+                   "as the fall (default: on in the quick preset without --feedback, off otherwise).")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--feedback/--no-feedback", default=None, help="Allow sensory leaves (default: the preset's).")
 @click.option("--slope", type=float, default=None, help="Evolve on this slope (degrees) instead of the preset's ground.")

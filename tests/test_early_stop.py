@@ -152,6 +152,8 @@ def test_the_quick_preset_skips_and_the_cli_turns_it_off_but_not_on_resume(tmp_p
     assert settings_from_preset("quick").task.skip_after_fall
     assert not settings_from_preset("quick", skip_after_fall=False).task.skip_after_fall
     assert not settings_from_preset("flat").task.skip_after_fall
+    assert not settings_from_preset("quick", feedback=True).task.skip_after_fall   # open loop only
+    assert settings_from_preset("quick", feedback=True, skip_after_fall=True).task.skip_after_fall
     data = make_task("flat", skip_after_fall=True).to_dict()
     assert WalkTask.from_dict(json.loads(json.dumps(data))).skip_after_fall
     del data["skip_after_fall"]   # a task saved before the rule ran every world

@@ -125,8 +125,9 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # name -> (task name, task overrides, population, generations, feedback)
 # quick, the README's main command, scores every genome on 3 randomised worlds: trained on one world,
 # its best gait walked that world and fell in the 9 others of 10 held-out 30 s episodes; on 3, its best
-# walked 10 of 10 held-out worlds (results/main_command/). Skipping the worlds after a fall made its
-# 16 generations 1.4 times cheaper (seed 0: 662 s against 905 s on 2 cores); 14 keep it within 10 min.
+# walked 10 of 10 held-out worlds (results/main_command/). With the worlds after a fall skipped (and
+# the compiled stepper), seed 0's 16 generations took 662 s on 2 cores (905 s before); its best came in
+# generation 11, and 14 generations take 587 s.
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
     "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True}, 40, 14, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
@@ -164,7 +165,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     early_stop: end hopeless episodes early by the task's rule (``symgait.walking.EarlyStop``: no
         forward progress, out of the corridor), scored as a fall then; False runs every episode whole.
     skip_after_fall: with K > 1, run no more of a condition's worlds after a fall there, scoring each as
-        the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick, off in the others).
+        the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick, off in the others),
+        and off with feedback.
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -184,6 +186,11 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         if not isinstance(skip_after_fall, bool):
             raise SettingsError(f"skip_after_fall must be true or false, got {skip_after_fall!r}")
         overrides["skip_after_fall"] = skip_after_fall
+    elif fb if feedback is None else feedback:
+        # With sensory leaves the skip lost more than it saved: 3 of 3 feedback seeds of the quick
+        # preset ended on gaits that fall, and seed 0 with every world run found a walker by
+        # generation 5 (results/main_command/).
+        overrides["skip_after_fall"] = False
     if duration is not None:
         overrides["duration"] = duration
     if stride_duration is not None:
