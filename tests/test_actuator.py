@@ -410,3 +410,11 @@ def test_the_stepper_calls_the_step_hook_at_every_physics_step_and_passes_its_ex
         return fail
     with pytest.raises(KeyboardInterrupt, match="stop here"):
         Simulation(WorldConfig()).run(baseline_controller(), 0.4, record=False, step_hook=failing)
+
+
+def test_a_sample_mask_of_the_wrong_length_is_refused_before_the_stepper_reads_it():
+    skeleton, compiled, _ = _robot_actuators()
+    n = skeleton.getNumDofs()
+    logs = np.zeros((9, n)), np.zeros((8, n)), np.zeros((8, n))
+    with pytest.raises(ValueError, match="one entry per physics step of the period"):
+        compiled.stepper(*logs, 0.001, step=lambda: None, sample=lambda: None, sample_mask=[True] * 4)

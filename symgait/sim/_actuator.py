@@ -236,6 +236,9 @@ class MX28Actuators:
         """
         mask = np.zeros(force_log.shape[0], dtype=np.uint8) if sample_mask is None else \
             np.ascontiguousarray(sample_mask, dtype=np.uint8)
+        if mask.shape != (force_log.shape[0],):   # the compiled stepper reads one byte per step
+            raise ValueError(f"sample_mask needs one entry per physics step of the period ({force_log.shape[0]}), "
+                             f"got shape {mask.shape}")
         run_c = stepper_function() if self._compiled else None
         if run_c is None:
             return _python_stepper(self.bind(q_log, force_log, duty_log, dt), self._skeleton.getPositions,
