@@ -171,6 +171,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
     task_name, task_overrides, pop, gens, fb = PRESETS[preset]
+    feedback_on = fb if feedback is None else feedback
     if population is not None and (isinstance(population, bool) or population < 2):
         raise SettingsError(f"--population must be at least 2, got {population}")
     overrides = dict(task_overrides)
@@ -186,7 +187,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         if not isinstance(skip_after_fall, bool):
             raise SettingsError(f"skip_after_fall must be true or false, got {skip_after_fall!r}")
         overrides["skip_after_fall"] = skip_after_fall
-    elif fb if feedback is None else feedback:
+    elif feedback_on:
         # With sensory leaves the skip lost more than it saved: 3 of 3 feedback seeds of the quick
         # preset ended on gaits that fall, and seed 0 with every world run found a walker by
         # generation 5 (results/main_command/).
@@ -234,7 +235,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
 
         if grammar not in GRAMMARS:
             raise SettingsError(f"--grammar must be one of {', '.join(GRAMMARS)}, got {grammar!r}")
-        gp = _gp(population or pop, fb if feedback is None else feedback, grammar, round_offspring)
+        gp = _gp(population or pop, feedback_on, grammar, round_offspring)
         if variation:
             try:  # GPConfig checks names and weights; the error names the option
                 gp = replace(gp, variation=tuple({**dict(gp.variation), **variation}.items()))

@@ -234,11 +234,7 @@ class MX28Actuators:
         (``_stepper.c``) where it is built and the law is compiled, else a Python loop over ``bind``:
         the same calls in the same order, so the same numbers.
         """
-        mask = np.zeros(force_log.shape[0], dtype=np.uint8) if sample_mask is None else \
-            np.ascontiguousarray(sample_mask, dtype=np.uint8)
-        if mask.shape != (force_log.shape[0],):   # the compiled stepper reads one byte per step
-            raise ValueError(f"sample_mask needs one entry per physics step of the period ({force_log.shape[0]}), "
-                             f"got shape {mask.shape}")
+        mask = _sample_mask(sample_mask, force_log.shape[0])
         run_c = stepper_function() if self._compiled else None
         if run_c is None:
             return _python_stepper(self.bind(q_log, force_log, duty_log, dt), self._skeleton.getPositions,
@@ -274,6 +270,16 @@ class MX28Actuators:
             work, peak, saturated, outside = out.tolist()
             return work, peak, int(saturated), int(outside)
         return pointer, period
+
+
+def _sample_mask(sample_mask, steps: int) -> np.ndarray:
+    """One byte per physics step of the period (all 0 for None): what the compiled stepper reads."""
+    mask = np.zeros(steps, dtype=np.uint8) if sample_mask is None else np.ascontiguousarray(sample_mask,
+                                                                                            dtype=np.uint8)
+    if mask.shape != (steps,):
+        raise ValueError(f"sample_mask needs one entry per physics step of the period ({steps}), "
+                         f"got shape {mask.shape}")
+    return mask
 
 
 def _python_stepper(bound, positions, q_log, step, sample, mask):
@@ -374,7 +380,7 @@ class VelocityServos:
 
     def stepper(self, q_log, force_log, duty_log, dt, *, step, sample=None, sample_mask=None):
         """As ``MX28Actuators.stepper``, in Python."""
-        mask = np.zeros(force_log.shape[0], dtype=np.uint8) if sample_mask is None else sample_mask
+        mask = _sample_mask(sample_mask, force_log.shape[0])
         return _python_stepper(self.bind(q_log, force_log, duty_log, dt), self._skeleton.getPositions,
                                q_log, step, sample, mask)
 
