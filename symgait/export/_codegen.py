@@ -221,6 +221,8 @@ def _context(spec: GaitSpec, name: str) -> dict:
         "formula_dofs": [f["dof"] for f in formulas],
         "sides": sides,
         "sensor_reads": [reads[k] for k in sorted(reads)],
+        # the sensors the targets depend on, so that an unrecorded episode measures only those
+        "sensor_inputs": sorted({r["sensor_name"] for r in reads.values()}),
         "slots": slots,
         "fixed": {k: repr(float(v)) for k, v in sorted(spec.fixed.items())},
         "c_helpers": sorted(c_helpers),

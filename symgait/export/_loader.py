@@ -116,6 +116,14 @@ class CController:
         reset.argtypes = [ctypes.c_void_p]
         step.restype = ctypes.c_uint
         step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
+        # the sensors the targets depend on; a library exported before it was declared measures all
+        names = getattr(lib, f"{prefix}_sensor_inputs", None)
+        if names is None:
+            self.sensor_inputs = None
+        else:
+            names.restype = ctypes.c_char_p
+            names.argtypes = []
+            self.sensor_inputs = tuple(n for n in names().decode("ascii").split(",") if n)
         self._lib = lib  # keeps the library loaded while the function pointers live
         self._reset, self._step = reset, step
         self._state = _State()

@@ -22,6 +22,8 @@
 #define CONTROLLER_N_JOINTS 20
 #define CONTROLLER_N_SENSORS 45
 #define CONTROLLER_STRIDE_DURATION 1.543 /* s */
+/* The sensors the targets depend on, comma-separated (a simulation need measure only these). */
+#define CONTROLLER_SENSOR_INPUTS ""
 
 /* Status flags returned by controller_step (and kept in the state). */
 #define CONTROLLER_STATUS_SENSOR_REPLACED 1u /* a sensor the formulas read was NaN and read as 0 */
@@ -121,6 +123,9 @@ unsigned controller_step(controller_state *state, double t, const double *sensor
 
 /* Name of joint i (0 <= i < CONTROLLER_N_JOINTS), or NULL. */
 const char *controller_joint_name(int i);
+
+/* CONTROLLER_SENSOR_INPUTS, for callers that load the library through an FFI. */
+const char *controller_sensor_inputs(void);
 
 /* sizeof(controller_state), for callers that allocate the state through an FFI. */
 size_t controller_state_size(void);

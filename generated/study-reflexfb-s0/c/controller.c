@@ -300,6 +300,11 @@ const char *controller_joint_name(int i)
     return (i >= 0 && i < CONTROLLER_N_JOINTS) ? controller_joint_names[i] : NULL;
 }
 
+const char *controller_sensor_inputs(void)
+{
+    return CONTROLLER_SENSOR_INPUTS;
+}
+
 size_t controller_state_size(void)
 {
     return sizeof(controller_state);

@@ -362,6 +362,11 @@ const char *golden_gait_joint_name(int i)
     return (i >= 0 && i < GOLDEN_GAIT_N_JOINTS) ? golden_gait_joint_names[i] : NULL;
 }
 
+const char *golden_gait_sensor_inputs(void)
+{
+    return GOLDEN_GAIT_SENSOR_INPUTS;
+}
+
 size_t golden_gait_state_size(void)
 {
     return sizeof(golden_gait_state);

@@ -22,6 +22,8 @@
 #define GOLDEN_GAIT_N_JOINTS 20
 #define GOLDEN_GAIT_N_SENSORS 45
 #define GOLDEN_GAIT_STRIDE_DURATION 1.54 /* s */
+/* The sensors the targets depend on, comma-separated (a simulation need measure only these). */
+#define GOLDEN_GAIT_SENSOR_INPUTS "cop_x,cop_y,gyro_x,gyro_y,load_l,load_r,pitch,roll"
 
 /* Status flags returned by golden_gait_step (and kept in the state). */
 #define GOLDEN_GAIT_STATUS_SENSOR_REPLACED 1u /* a sensor the formulas read was NaN and read as 0 */
@@ -121,6 +123,9 @@ unsigned golden_gait_step(golden_gait_state *state, double t, const double *sens
 
 /* Name of joint i (0 <= i < GOLDEN_GAIT_N_JOINTS), or NULL. */
 const char *golden_gait_joint_name(int i);
+
+/* GOLDEN_GAIT_SENSOR_INPUTS, for callers that load the library through an FFI. */
+const char *golden_gait_sensor_inputs(void);
 
 /* sizeof(golden_gait_state), for callers that allocate the state through an FFI. */
 size_t golden_gait_state_size(void);

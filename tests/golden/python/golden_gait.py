@@ -159,6 +159,8 @@ SENSOR_NAMES = (
     "q_j_pan",
     "q_j_tilt",
 )
+# The sensors the targets depend on (a simulation need measure only these).
+SENSOR_INPUTS = ("cop_x", "cop_y", "gyro_x", "gyro_y", "load_l", "load_r", "pitch", "roll",)
 LOWER = (-3.14, -3.14, -0.68, -2.25, -1.65, -1.18, -2.42, -0.69, -1.01, -1.0, -1.77, -0.5, -0.02, -2.25, -1.24, -1.39, -0.68, -1.02, -1.81, -0.36)
 UPPER = (3.14, 2.85, 2.3, 0.77, 1.16, 1.63, 0.66, 2.5, 1.01, 0.93, 0.45, 1.68, 2.25, 0.03, 1.38, 1.22, 1.04, 0.6, 1.81, 0.94)
 
@@ -241,6 +243,8 @@ def _leg(phi, roll, pitch, droll, dpitch, load, load_other, cop_x, cop_y):
 class Controller:
     """The CPG walking controller 'golden_gait' (the phase is a function of time; the only state is the
     status of the last step and of the steps since the last reset)."""
+
+    sensor_inputs = SENSOR_INPUTS
 
     def __init__(self):
         self.status = 0
