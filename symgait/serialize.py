@@ -9,6 +9,7 @@ that says what is wrong and where.
 
 from __future__ import annotations
 
+import ast
 import math
 from typing import TYPE_CHECKING, Iterable
 
@@ -19,7 +20,7 @@ from symgait.operators import OPERATOR_BY_NAME, operator_of
 if TYPE_CHECKING:  # the gait module imports this one; import it for annotations only
     from symgait.walking import GaitSpec
 
-__all__ = ["FormatError", "expr_to_tree", "tree_to_expr", "gait_to_dict", "gait_from_dict",
+__all__ = ["FormatError", "expr_to_tree", "tree_to_expr", "text_to_expr", "gait_to_dict", "gait_from_dict",
            "MAX_TREE_NODES"]
 
 MAX_TREE_NODES = 10_000  # a bound against files crafted to exhaust memory or recursion
@@ -90,6 +91,53 @@ def tree_to_expr(tree, symbols: Iterable[str], *, where: str = "expression") -> 
                           f"or [operator, args...], got {type(node).__name__}")
 
     return parse(tree, "root", 0)
+
+
+_TEXT_BINARY = {ast.Add: "add", ast.Sub: "sub", ast.Mult: "mul", ast.Pow: "pow"}
+MAX_TEXT_LENGTH = 100_000
+
+
+def text_to_expr(text: str, symbols: Iterable[str], *, where: str = "formula") -> sympy.Expr:
+    """Parse a formula as SymPy prints it (``str(expr)``, e.g. ``0.15*bell(phi - 1.75)``).
+
+    For files that kept formulas only as text (the search bench before it stored trees). Python's
+    parser reads the syntax; each node becomes a prefix tree that ``tree_to_expr`` checks against the
+    operator table, so nothing is evaluated. A printed constant has 15 significant digits, so the
+    parsed formula can differ from the original in the last of them.
+    """
+    if not isinstance(text, str) or len(text) > MAX_TEXT_LENGTH:
+        raise FormatError(f"{where}: expected a formula of at most {MAX_TEXT_LENGTH} characters")
+    try:
+        body = ast.parse(text.strip(), mode="eval").body
+    except SyntaxError as exc:
+        raise FormatError(f"{where}: not a formula ({exc.msg} at column {exc.offset})") from None
+    except (RecursionError, MemoryError, ValueError):
+        raise FormatError(f"{where}: not a formula (nested too deep, or not text)") from None
+    count = [0]
+
+    def tree(node, depth=0):
+        count[0] += 1
+        if count[0] > MAX_TREE_NODES:
+            raise FormatError(f"{where}: more than {MAX_TREE_NODES} nodes")
+        if depth > MAX_DEPTH:
+            raise FormatError(f"{where}: deeper than {MAX_DEPTH} levels")
+        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            return node.value
+        if isinstance(node, ast.Name):
+            return node.id
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            inner = tree(node.operand, depth + 1)
+            return -inner if type(inner) in (int, float) else ["neg", inner]
+        if isinstance(node, ast.BinOp) and type(node.op) in _TEXT_BINARY:
+            return [_TEXT_BINARY[type(node.op)], tree(node.left, depth + 1), tree(node.right, depth + 1)]
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):  # a/b as SymPy keeps it
+            return ["mul", tree(node.left, depth + 1), ["pow", tree(node.right, depth + 1), -1]]
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
+            return [node.func.id, *(tree(a, depth + 1) for a in node.args)]
+        raise FormatError(f"{where}: {ast.unparse(node)!r} is not a number, a symbol or an operator "
+                          f"of the table ({', '.join(OPERATOR_BY_NAME)})")
+
+    return tree_to_expr(tree(body), symbols, where=where)
 
 
 def gait_to_dict(spec) -> dict:

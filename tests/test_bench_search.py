@@ -7,8 +7,9 @@ import json
 import pytest
 
 from symgait.cli import main
-from symgait.evolution.bench_search import (CPGFitness, SearchBenchConfig, bench_search, cpg_params, gait_validation,
-                                            run_outcome, search_markdown)
+from symgait.evolution.bench_search import (CPGFitness, SearchBenchConfig, ValidationEpisode, bench_search, cpg_params,
+                                            gait_validation, run_outcome, search_markdown, validation_task)
+from symgait.serialize import gait_from_dict
 from symgait.walking import BASELINE, baseline_controller, baseline_spec, make_task, run_rate
 
 # Two seeds, so that a run training on another seed's worlds (or on world 0's) shows; K = 2, N = 3.
@@ -51,6 +52,13 @@ def test_every_method_trains_on_its_seeds_worlds_and_is_validated_on_the_held_ou
                                       "compass_phase"}
     gp = [r for r in result["runs"] if r["method"] == "gp"]
     assert all(r["tuning_evaluations"] > 0 and r["formulas"] for r in gp)
+    # the stored gait is the exact best: run again on the held-out worlds it validates as recorded
+    vtask = validation_task(SearchBenchConfig(**TINY))
+    for run in gp:
+        spec = gait_from_dict(json.loads(json.dumps(run["gait"])))
+        again = gait_validation([ValidationEpisode(vtask)((dict(spec.formulas), dict(spec.posture),
+                                                           spec.stride_duration, k)) for k in range(3)])
+        assert again == run["best"]
     table = search_markdown(result, "symgait bench search ...")
     assert "| gp | cpg |" in table and "| cma-cpg | cpg |" in table and "| CPG (hand-tuned) |" in table
     assert all(word in table for word in ("`mx28-motor/1`", "K = 2", "N = 3", "validation seed 7"))

@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from symgait.gp import (GAIT_SLOTS, VARIATION_OPERATORS, Genome, GPConfig, Primitives, PrimitiveSet, Variation,
                         check_expr, population_from_dict, population_to_dict, ramped_half_and_half,
                         replace_at, subtree_at, tree_depth, tree_size)
-from symgait.operators import OPERATOR_BY_NAME, bell, operator_of, pdiv, py_bell, py_pdiv
+from symgait.operators import LAMBDIFY_MODULES, OPERATOR_BY_NAME, bell, operator_of, pdiv, py_bell, py_pdiv
+from symgait.serialize import FormatError, text_to_expr
 from symgait.walking import FEEDBACK_INPUTS, INPUT_SYMBOLS, PHASE
 
 GAIT = {"phase": PHASE, "inputs": FEEDBACK_INPUTS}  # the walking task's terminal names (PrimitiveSet.gait)
@@ -95,6 +96,38 @@ def test_serialization_round_trips_exactly(config, seed):
         assert all(sympy.srepr(a) == sympy.srepr(b) for a, b in zip(back.exprs, genome.exprs))
     again = population_from_dict(json.loads(json.dumps(population_to_dict(pop))), symbols=symbols)
     assert [g.key for g in again] == [g.key for g in pop]
+
+
+@SETTINGS
+@given(config=configs, seed=st.integers(0, 2**32 - 1))
+def test_printed_formulas_parse_back_to_the_same_function(config, seed):
+    """text_to_expr reads str(expr) back (files that kept only the text): the same tree shape and,
+    at sample points, the same values to the 15 printed digits."""
+    rng, prims, pop = _population(config, seed)
+    variation = Variation(prims, config)
+    pop = pop + [c for name in VARIATION_OPERATORS for c in variation.apply(name, rng, pop[:2])]
+    symbols = config.primitives.terminals
+    points = np.random.default_rng(seed).uniform(-3.0, 3.0, (4, len(symbols)))
+    for genome in pop:
+        for expr in genome.exprs:
+            back = text_to_expr(str(expr), symbols)
+            assert tree_size(back) == tree_size(expr), (expr, back)
+            f = sympy.lambdify([sympy.Symbol(n, real=True) for n in symbols], expr, LAMBDIFY_MODULES)
+            g = sympy.lambdify([sympy.Symbol(n, real=True) for n in symbols], back, LAMBDIFY_MODULES)
+            for x in points:
+                a, b = float(f(*x)), float(g(*x))
+                assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9) or (math.isnan(a) and math.isnan(b)), expr
+
+
+@pytest.mark.parametrize("text, message", [
+    ("__import__('os')", "not a number, a symbol or an operator"), ("phi.real", "not a number"),
+    ("exp(phi)", "unknown operator 'exp'"), ("phi**0.5", "integer exponent"), ("roll*phi", "unknown symbol 'roll'"),
+    ("sin(phi", "not a formula"), ("(" * 300 + "phi" + ")" * 300, "not a formula|deeper than"),
+    ("-" * 300 + "phi", "deeper than"), ("1e999", "non-finite"),
+])
+def test_text_that_is_not_a_formula_of_the_table_is_refused(text, message):
+    with pytest.raises(FormatError, match=message):
+        text_to_expr(text, ["phi"])
 
 
 def test_symbols_equal_the_gait_input_symbols():

@@ -52,6 +52,7 @@ import sympy
 from symgait.evaluation import EvalFailure, make_evaluator
 from symgait.gp import FAILED, GPEngine, Score, evolve
 from symgait.gp._tuning import ConstantTuner
+from symgait.serialize import gait_to_dict
 from symgait.walking import (BASELINE, WALKING_VELOCITY, WALKS_RATE, CPGParams, FormulaController, GaitSpec,
                              baseline_spec, gait_from_formulas, genome_from_gait, make_task, walked, wilson_interval)
 
@@ -230,6 +231,9 @@ def _run_gp(config: SearchBenchConfig, seed: int, start: str, plain: bool, run_m
             "training_worlds": task.episodes,
             "training_fitness": None if best is None else best.fitness,
             "formulas": None if best is None else {d: str(best.genome[d]) for d in task.evolved_dofs},
+            # the exact gait (the text above prints 15 digits; symgait.serialize.gait_from_dict reads it)
+            "gait": None if best is None else gait_to_dict(
+                gait_from_formulas(task, [best.genome[d] for d in task.evolved_dofs])),
             "tuned": sum(s.tuned for s in engine.history),
             "tuning_evaluations": sum(s.tuning_evaluations for s in engine.history)}
     return trace, info
