@@ -163,3 +163,34 @@ def test_the_quick_preset_skips_and_the_cli_turns_it_off_but_not_on_resume(tmp_p
     assert main(["evolve", "--resume", "--all-worlds", "--run-dir", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "all-worlds" in err and not (tmp_path / "x").exists()
+
+
+# Seed 4's best at 30 generations before the quick preset charged for early falls (gait formulas, rad):
+# it falls forward about 1.3 s in, having covered about 0.25 m.
+LUNGE = {"hip_roll": "-0.0475", "hip_pitch": "0.15*bell(2*phi + 1.39)",
+         "knee": "0.15*pdiv(-0.351*pdiv(-0.351*cos(2*phi - 2.63), -0.00192), -0.00192)",
+         "ankle_pitch": "0.6*sin(phi - 1.56)", "ankle_roll": "-0.518"}
+
+
+def test_the_quick_preset_scores_a_forward_fall_below_standing_still():
+    from symgait.evolution import settings_from_preset
+    from symgait.serialize import text_to_expr
+    from symgait.walking import GaitSpec
+
+    def fitness(task, formulas):
+        spec = GaitSpec(formulas={d: text_to_expr(f, ["phi"]) for d, f in formulas.items()},
+                        posture=dict(task.posture), stride_duration=task.stride_duration)
+        score, metrics = GaitFitness(task)(genome_from_gait(task, spec))
+        return score, metrics
+
+    quick = settings_from_preset("quick").task
+    assert quick.early_fall_penalty == 2.0
+    assert settings_from_preset("quick", feedback=True).task.early_fall_penalty == 0.0  # open loop only
+    assert settings_from_preset("quick", early_fall_penalty=0.5).task.early_fall_penalty == 0.5
+    assert settings_from_preset("flat").task.early_fall_penalty == 0.0
+    lunge, lunge_metrics = fitness(quick, LUNGE)
+    stand, stand_metrics = fitness(quick, {})
+    assert lunge_metrics["fell"] and lunge_metrics["distance"] > 0.15 and stand_metrics["stopped"]
+    assert lunge < stand   # surviving longer is worth more than the metres a fall covers
+    old = settings_from_preset("quick", early_fall_penalty=0.0).task   # the trap the penalty removes
+    assert fitness(old, LUNGE)[0] > fitness(old, {})[0]

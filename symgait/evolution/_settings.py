@@ -127,9 +127,12 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # its best gait walked that world and fell in the 9 others of 10 held-out 30 s episodes; on 3, its best
 # walked 10 of 10 held-out worlds (results/main_command/). With the worlds after a fall skipped (and
 # the compiled stepper), seed 0's 16 generations took 662 s on 2 cores (905 s before); its best came in
-# generation 11, and 14 generations take 587 s.
+# generation 11, and 14 generations take 587 s. In open loop a fall costs 2 m more times the fraction
+# of the episode it lost: without it, falling forward (about 0.25 m in 1.3 s) outscored standing
+# still until stopped at 4 s, and a search whose first genomes all fell climbed a lunge (seed 4).
 PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True}, 40, 14, False),
+    "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True, "early_fall_penalty": 2.0},
+              40, 14, False),
     "flat": ("flat", {"duration": 12.0}, 60, 25, False),
     "slope": ("slope", {"duration": 12.0}, 60, 25, True),
     "course": ("course", {"duration": 20.0}, 60, 25, True),
@@ -192,6 +195,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         # preset ended on gaits that fall, and seed 0 with every world run found a walker by
         # generation 5 (results/main_command/).
         overrides["skip_after_fall"] = False
+    if early_fall_penalty is None and overrides.get("early_fall_penalty") and feedback_on:
+        # measured in open loop only: with sensory leaves seed 0's best walked 9 of 10 held-out
+        # worlds at 0.029 m/s with it, 10 of 10 at 0.046 m/s without (results/main_command/)
+        del overrides["early_fall_penalty"]
     if duration is not None:
         overrides["duration"] = duration
     if stride_duration is not None:
