@@ -232,7 +232,8 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--duration", type=float, default=None, help="Simulated seconds per episode.")
 @click.option("--fall-penalty", type=float, default=None, help="Metres a fall costs (default 1).")
 @click.option("--early-fall-penalty", type=float, default=None,
-              help="Metres more for a fall at the start, scaled by the fraction of the episode lost (default 0).")
+              help="Metres more for a fall at the start, scaled by the fraction of the episode lost "
+                   "(default: 2 in the quick preset without --feedback, 0 otherwise).")
 @click.option("--aggregate", default=None,
               help="How the conditions' scores make the fitness: mean (the default) or min (the worst slope).")
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
