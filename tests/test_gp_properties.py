@@ -98,11 +98,18 @@ def test_serialization_round_trips_exactly(config, seed):
     assert [g.key for g in again] == [g.key for g in pop]
 
 
+def _value(f, x) -> float:
+    try:
+        return float(f(*x))
+    except (ArithmeticError, ValueError):  # e.g. 0.0**-1: both forms fail alike
+        return math.nan
+
+
 @SETTINGS
 @given(config=configs, seed=st.integers(0, 2**32 - 1))
 def test_printed_formulas_parse_back_to_the_same_function(config, seed):
-    """text_to_expr reads str(expr) back (files that kept only the text): the same tree shape and,
-    at sample points, the same values to the 15 printed digits."""
+    """text_to_expr reads str(expr) back (files that kept only the text): at sample points, the same
+    values to the 15 printed digits (SymPy may rebuild the tree, e.g. distribute 0.5*(x - 1))."""
     rng, prims, pop = _population(config, seed)
     variation = Variation(prims, config)
     pop = pop + [c for name in VARIATION_OPERATORS for c in variation.apply(name, rng, pop[:2])]
@@ -111,12 +118,21 @@ def test_printed_formulas_parse_back_to_the_same_function(config, seed):
     for genome in pop:
         for expr in genome.exprs:
             back = text_to_expr(str(expr), symbols)
-            assert tree_size(back) == tree_size(expr), (expr, back)
+            assert back.free_symbols <= expr.free_symbols, (expr, back)
             f = sympy.lambdify([sympy.Symbol(n, real=True) for n in symbols], expr, LAMBDIFY_MODULES)
             g = sympy.lambdify([sympy.Symbol(n, real=True) for n in symbols], back, LAMBDIFY_MODULES)
             for x in points:
-                a, b = float(f(*x)), float(g(*x))
+                a, b = _value(f, x), _value(g, x)
                 assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9) or (math.isnan(a) and math.isnan(b)), expr
+
+
+def test_a_printed_product_that_sympy_distributes_parses_to_the_same_value():
+    # the GP keeps 0.0685*(sin(...) - 0.288) whole; parsing its text lets SymPy distribute the number
+    phi = sympy.Symbol("phi", real=True)
+    expr = sympy.Mul(0.0685, sympy.sin(phi - 0.168) - 0.288, evaluate=False) * sympy.sin(phi - 2.38)
+    back = text_to_expr(str(expr), ["phi"])
+    for x in (-2.0, 0.3, 1.7):
+        assert math.isclose(float(back.subs(phi, x)), float(expr.subs(phi, x)), rel_tol=1e-12)
 
 
 @pytest.mark.parametrize("text, message", [
