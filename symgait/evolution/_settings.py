@@ -122,7 +122,7 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
                     round_offspring=round_offspring)
 
 
-# name -> (task name, task overrides, population, generations, feedback)
+# name -> (task name, task overrides, population, generations, feedback, open-loop task overrides)
 # quick, the README's main command, scores every genome on 3 randomised worlds: trained on one world,
 # its best gait walked that world and fell in the 9 others of 10 held-out 30 s episodes; on 3, its best
 # walked 10 of 10 held-out worlds (results/main_command/). With the worlds after a fall skipped (and
@@ -130,12 +130,16 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # generation 11, and 14 generations take 587 s. In open loop a fall costs 2 m more times the fraction
 # of the episode it lost: without it, falling forward (about 0.25 m in 1.3 s) outscored standing
 # still until stopped at 4 s, and a search whose first genomes all fell climbed a lunge (seed 4).
-PRESETS: dict[str, tuple[str, dict, int, int, bool]] = {
-    "quick": ("flat", {"duration": 12.0, "episodes": 3, "skip_after_fall": True, "early_fall_penalty": 2.0},
-              40, 14, False),
-    "flat": ("flat", {"duration": 12.0}, 60, 25, False),
-    "slope": ("slope", {"duration": 12.0}, 60, 25, True),
-    "course": ("course", {"duration": 20.0}, 60, 25, True),
+# Both were measured in open loop only, and both hurt with sensory leaves: skipping, 3 of 3 feedback
+# seeds ended on gaits that fall where seed 0 with every world run found a walker by generation 5; the
+# penalty, seed 0's best walked 9 of 10 held-out worlds at 0.029 m/s with it, 10 of 10 at 0.046
+# without (results/main_command/). So they apply without --feedback, unless the user sets them.
+PRESETS: dict[str, tuple[str, dict, int, int, bool, dict]] = {
+    "quick": ("flat", {"duration": 12.0, "episodes": 3}, 40, 14, False,
+              {"skip_after_fall": True, "early_fall_penalty": 2.0}),
+    "flat": ("flat", {"duration": 12.0}, 60, 25, False, {}),
+    "slope": ("slope", {"duration": 12.0}, 60, 25, True, {}),
+    "course": ("course", {"duration": 20.0}, 60, 25, True, {}),
 }
 
 
@@ -168,16 +172,16 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     early_stop: end hopeless episodes early by the task's rule (``symgait.walking.EarlyStop``: no
         forward progress, out of the corridor), scored as a fall then; False runs every episode whole.
     skip_after_fall: with K > 1, run no more of a condition's worlds after a fall there, scoring each as
-        the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick, off in the others),
-        and off with feedback.
+        the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick without feedback, off
+        otherwise).
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
-    task_name, task_overrides, pop, gens, fb = PRESETS[preset]
+    task_name, task_overrides, pop, gens, fb, open_loop_overrides = PRESETS[preset]
     feedback_on = fb if feedback is None else feedback
     if population is not None and (isinstance(population, bool) or population < 2):
         raise SettingsError(f"--population must be at least 2, got {population}")
-    overrides = dict(task_overrides)
+    overrides = dict(task_overrides) if feedback_on else {**task_overrides, **open_loop_overrides}
     # Every genome of the run meets the worlds drawn from the run's seed (common random numbers).
     overrides["world_seed"] = int(seed) if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0 else 0
     if episodes is not None:
@@ -190,15 +194,6 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         if not isinstance(skip_after_fall, bool):
             raise SettingsError(f"skip_after_fall must be true or false, got {skip_after_fall!r}")
         overrides["skip_after_fall"] = skip_after_fall
-    elif feedback_on:
-        # With sensory leaves the skip lost more than it saved: 3 of 3 feedback seeds of the quick
-        # preset ended on gaits that fall, and seed 0 with every world run found a walker by
-        # generation 5 (results/main_command/).
-        overrides["skip_after_fall"] = False
-    if early_fall_penalty is None and overrides.get("early_fall_penalty") and feedback_on:
-        # measured in open loop only: with sensory leaves seed 0's best walked 9 of 10 held-out
-        # worlds at 0.029 m/s with it, 10 of 10 at 0.046 m/s without (results/main_command/)
-        del overrides["early_fall_penalty"]
     if duration is not None:
         overrides["duration"] = duration
     if stride_duration is not None:
