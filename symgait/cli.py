@@ -210,9 +210,11 @@ def _variation_weights(pairs) -> dict | None:
 @cli.command()
 @click.option("--preset", default="quick", show_default=True, help="quick, flat, slope or course.")
 @click.option("--population", type=int, default=None, help="Individuals per generation (>= 2).")
-@click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations in all (>= 1).")
+@click.option("--generations", type=click.IntRange(min=1), default=None,
+              help="Generations in all (>= 1); with --resume, extends the run to this many.")
 @click.option("--budget", type=float, default=None, metavar="EPISODES",
-              help="Stop once this many episodes (of --duration) are spent; alone, the budget ends the run.")
+              help="Stop once this many episodes (of --duration) are spent; alone, the budget ends the run. "
+                   "With --resume, raises the run's budget.")
 @click.option("--screen", type=float, default=None, metavar="SECONDS",
               help="Screen every genome with one episode this long on one condition; only one that stays up "
                    "is evaluated in full.")
@@ -248,7 +250,8 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--dask-local", type=int, default=None, help="Start a local Dask cluster of N workers.")
 @click.option("--run-dir", type=click.Path(path_type=Path), default=None,
               help="Run directory (default: runs/<preset>-seed<S>-<time>).")
-@click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint.")
+@click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint, with its saved "
+                   "settings; --generations or --budget extend it.")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
            early_fall_penalty, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
@@ -271,8 +274,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
     progress = LogProgress() if quiet or not sys.stderr.isatty() else BarProgress()
     try:
         if resume:
-            given = {"--population": population, "--generations": generations, "--slope": slope,
-                     "--budget": budget, "--screen": screen, "--tune": tune or None, "--episodes": episodes,
+            # --generations and --budget may extend the run; every other setting is the saved one
+            given = {"--population": population, "--slope": slope, "--screen": screen, "--tune": tune or None, "--episodes": episodes,
                      "--early-stop/--no-early-stop": early_stop,
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
@@ -283,7 +286,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                 raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
             target = run_dir if run_dir is not None else latest_run()
             _writable(target, "--run-dir")
-            state = resume_run(target, options=options, progress=progress)
+            state = resume_run(target, options=options, progress=progress, generations=generations,
+                               budget=budget)
         else:
             settings = settings_from_preset(preset, population=population, generations=generations, seed=seed,
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,

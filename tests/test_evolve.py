@@ -352,3 +352,21 @@ def test_bench_gp_reads_a_runs_history_or_times_a_new_evolution(tiny_run):
     assert "overhead_share" in new and not any(k.startswith("synthetic_") and "share" in k for k in new)
     proc = symgait("bench", "gp", "--run", run / "nothing", env=env, check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_finished_run_extended_on_resume_is_the_run_started_with_the_longer_limit(tiny_run, tmp_path, runs_env):
+    run, _ = tiny_run  # TINY: 3 generations
+    short = tmp_path / "short"
+    settings = settings_from_preset("quick", population=4, generations=2, duration=1.5, seed=3)
+    start_run(settings, short, options=EvaluatorOptions(workers=0))
+    proc = symgait("evolve", "--resume", "--run-dir", short, "--generations", "1", env=runs_env, check=False)
+    assert proc.returncode == 2 and "fewer than the 2 this run has done" in proc.stderr
+    proc = symgait("evolve", "--resume", "--run-dir", short, "--budget", "50", env=runs_env, check=False)
+    assert proc.returncode == 2 and "extend it with --generations" in proc.stderr
+    symgait("evolve", "--resume", "--run-dir", short, "--generations", "3", "--workers", "1", "--quiet",
+            env=runs_env)
+    assert reproducible_state(short) == reproducible_state(run)
+    meta = json.loads((short / "run.json").read_text())
+    assert meta["settings"]["generations"] == 3
+    assert [(e["generations"], e["at_generation"]) for e in meta["extensions"]] == [(2, 2)]
+    assert load_run(short).settings.generations == 3

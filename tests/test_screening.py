@@ -7,7 +7,7 @@ import json
 import pytest
 import sympy
 
-from symgait.evolution import GaitFitness, settings_from_preset
+from symgait.evolution import GaitFitness, SettingsError, settings_from_preset
 from symgait.evolution._screening import ScreenConfig, ScreenedMap, screen_task
 from symgait.gp import Genome, SafeTask
 from symgait.walking import baseline_spec, genome_from_gait, make_task
@@ -73,14 +73,15 @@ def test_a_run_with_screen_tuning_and_budget_logs_and_resumes_bit_identically(tm
     saved = json.loads((tmp_path / "a" / "run.json").read_text())["settings"]
     assert saved["budget"] == 14 and saved["screen"]["duration"] == 1.5 and saved["tuning"]["iterations"] >= 1
 
-    # a run cut short (as by kill -9 after a checkpoint) resumes to the same result
+    # a run with a smaller budget, extended on resume, is the run started with the larger one
     cut = settings_from_preset("quick", population=6, duration=3.0, budget=6, screen=1.5, tune=True, seed=2, episodes=1,
                                seed_gait="baseline")
-    start_run(cut, tmp_path / "b", options=_serial())
-    run = json.loads((tmp_path / "b" / "run.json").read_text())
-    run["settings"]["budget"] = 14.0
-    (tmp_path / "b" / "run.json").write_text(json.dumps(run))
-    resumed = resume_run(tmp_path / "b", options=_serial())
+    spent = start_run(cut, tmp_path / "b", options=_serial()).engine.cost
+    with pytest.raises(SettingsError, match="less than the"):
+        resume_run(tmp_path / "b", options=_serial(), budget=spent - 1)
+    resumed = resume_run(tmp_path / "b", options=_serial(), budget=14)
+    extension, = json.loads((tmp_path / "b" / "run.json").read_text())["extensions"]
+    assert extension["budget"] == 6 and extension["at_episodes"] == spent
     assert resumed.engine.generation == straight.engine.generation
     strip = lambda s: {k: v for k, v in s.items() if k != "history"}  # noqa: E731 - timings differ
     assert strip(resumed.engine.to_state()) == strip(straight.engine.to_state())

@@ -21,7 +21,7 @@ import datetime as _dt
 import json
 import time
 import warnings
-from dataclasses import astuple, dataclass
+from dataclasses import astuple, dataclass, replace
 from importlib import metadata
 from pathlib import Path
 from typing import Protocol
@@ -322,8 +322,14 @@ def start_run(settings: EvolveSettings, run_dir: Path, *, options: EvaluatorOpti
 
 
 def resume_run(run_dir: Path, *, options: EvaluatorOptions = EvaluatorOptions(),
-               progress: Progress | None = None) -> RunState:
-    """Continue a run from its checkpoint to its saved number of generations."""
+               progress: Progress | None = None, generations: int | None = None,
+               budget: float | None = None) -> RunState:
+    """Continue a run from its checkpoint to its saved number of generations (and budget).
+
+    ``generations`` or ``budget`` extend a run past its saved limits. Nothing before them depends on
+    the limits, so the extended run is the one that had been started with them; run.json records the
+    new limits and, under "extensions", the old ones.
+    """
     run_dir = Path(run_dir)
     if not is_run_dir(run_dir):
         if run_dir.is_dir() and (run_dir / RUN_FILE).exists():
@@ -336,8 +342,33 @@ def resume_run(run_dir: Path, *, options: EvaluatorOptions = EvaluatorOptions(),
     _check_sim_model(state, run_dir)
     for message in messages:
         warnings.warn(message, RunVersionWarning, stacklevel=2)
+    if generations is not None or budget is not None:
+        state = _extend(state, meta, generations=generations, budget=budget)
     mark_latest(run_dir)
     return _evolve(state, options, progress or _Silent())
+
+
+def _extend(state: RunState, meta: dict, *, generations: int | None, budget: float | None) -> RunState:
+    """The run with raised limits, written to run.json before any generation runs."""
+    settings, engine = state.settings, state.engine
+    if generations is not None and generations < engine.generation:
+        raise SettingsError(f"--generations {generations} is fewer than the {engine.generation} this run "
+                            f"has done; give at least {engine.generation}")
+    if budget is not None and budget < engine.cost:
+        raise SettingsError(f"--budget {budget:g} is less than the {engine.cost:g} episodes this run has "
+                            f"spent; give at least {engine.cost:g}")
+    if budget is not None and settings.budget is None:
+        raise SettingsError("this run has no budget to raise (it ends at its generations); "
+                            "extend it with --generations")
+    old = {"generations": settings.generations, "budget": settings.budget}
+    extended = replace(settings, generations=settings.generations if generations is None else generations,
+                       budget=settings.budget if budget is None else float(budget))
+    meta = dict(meta, settings=extended.to_dict())
+    meta["extensions"] = [*meta.get("extensions", []), {
+        **old, "at_generation": engine.generation, "at_episodes": engine.cost,
+        "at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}]
+    write_json(state.run_dir / RUN_FILE, meta)
+    return replace(state, settings=extended)
 
 
 def _check_sim_model(state: RunState, run_dir: Path) -> None:
