@@ -323,8 +323,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
 @click.option("--latex", "with_latex", is_flag=True, help="Also print the LaTeX of every formula.")
 def table(run, with_latex):
     """Print the results table of RUN (default: the latest run)."""
-    from symgait.evolution import TABLE_COLUMNS, load_run, markdown_table, write_results
-    from symgait.runs import RESULTS_CSV, RunError, latest_run
+    from symgait.evolution import TABLE_COLUMNS, load_run, markdown_table, results_table
+    from symgait.runs import CHECKPOINT_FILE, RESULTS_CSV, RunError, latest_run
 
     try:
         run_dir = run if run is not None else latest_run()
@@ -332,7 +332,10 @@ def table(run, with_latex):
         import pandas as pd
 
         csv = state.run_dir / RESULTS_CSV
-        data = pd.read_csv(csv) if csv.is_file() else write_results(state)
+        # results.csv is the table of the checkpoint it was written after; a run still evolving (or
+        # extended) has a newer checkpoint, whose table is made here and not written into its directory
+        fresh = csv.is_file() and csv.stat().st_mtime >= (state.run_dir / CHECKPOINT_FILE).stat().st_mtime
+        data = pd.read_csv(csv) if fresh else results_table(state)
     except RunError as exc:
         raise CLIError(str(exc)) from None
     from symgait.evolution._results import model_text

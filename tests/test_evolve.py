@@ -370,3 +370,20 @@ def test_a_finished_run_extended_on_resume_is_the_run_started_with_the_longer_li
     assert meta["settings"]["generations"] == 3
     assert [(e["generations"], e["at_generation"]) for e in meta["extensions"]] == [(2, 2)]
     assert load_run(short).settings.generations == 3
+
+
+def test_the_table_of_a_run_whose_checkpoint_moved_on_is_made_from_the_checkpoint(tiny_run, tmp_path, runs_env):
+    import pandas as pd
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run[0], run)
+    csv = run / "results.csv"
+    stale = pd.read_csv(csv).assign(knee="stale-knee")
+    stale.to_csv(csv, index=False)
+    checkpoint_time = (run / "checkpoint.json").stat().st_mtime
+    os.utime(csv, (checkpoint_time + 10, checkpoint_time + 10))  # written after the checkpoint: read back
+    assert "stale-knee" in symgait("table", run, env=runs_env).stdout
+    os.utime(csv, (checkpoint_time - 10, checkpoint_time - 10))  # the run went on: the table is remade
+    out = symgait("table", run, env=runs_env).stdout
+    assert "stale-knee" not in out and "knee" in out
+    assert pd.read_csv(csv)["knee"].eq("stale-knee").all()  # and nothing is written into the run
