@@ -195,3 +195,29 @@ def test_old_checkpoints_load_untyped_and_continue_bit_identically(run):
     s = engine.to_state()
     data = [s["population"], s["rng"], [(e["genome"], e["fitness"]) for e in s["hall_of_fame"]]]
     assert hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16] == _OLD_ENGINE_DIGESTS[run]
+
+
+def _preset_genomes(config: GPConfig, seed: int) -> list[Genome]:
+    rng = np.random.default_rng(seed)
+    prims = Primitives(config.primitives)
+    pop = ramped_half_and_half(rng, prims, config, 40)
+    variation = Variation(prims, config)
+    out = list(pop)
+    for _ in range(3):
+        pop = [c for name in VARIATION_OPERATORS
+               for c in variation.apply(name, rng, [pop[int(rng.integers(len(pop)))], pop[int(rng.integers(len(pop)))]])]
+        out += pop
+    return out
+
+
+def test_with_sensory_leaves_the_gait_grammar_divides_by_nothing():
+    # a sensory divisor crosses zero: a pole that turns sensor noise into bang-bang hip commands
+    from symgait.evolution import settings_from_preset
+
+    uses_pdiv = lambda genomes: any(e.has(pdiv) for g in genomes for e in g.exprs)  # noqa: E731
+    closed = settings_from_preset("quick", feedback=True).gp
+    opened = settings_from_preset("quick").gp
+    assert dict(closed.primitives.functions)["pdiv"] == 0 < dict(opened.primitives.functions)["pdiv"]
+    for seed in range(3):
+        assert not uses_pdiv(_preset_genomes(closed, seed))
+    assert uses_pdiv(_preset_genomes(opened, 0))  # the check sees pdiv where the set has it

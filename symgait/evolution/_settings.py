@@ -113,6 +113,14 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
     # (sin(2*phi + c) is 6, the CPG's hip pitch 15): 35 nodes and depth 7 hold a sum of four weighted
     # primitives, and initial trees of construction depth 1-2 stay within them.
     primitives = PrimitiveSet.gait(phase=PHASE, inputs=FEEDBACK_INPUTS, feedback=feedback, grammar=grammar)
+    if feedback and grammar == "motion":
+        # No protected division with sensory leaves: a sensory divisor crosses zero, a pole that turns
+        # sensor noise into a bang-bang command. Feedback seed 4 walked every held-out world at 0.097 m/s
+        # on hip_pitch = 0.15*pdiv(-0.793, droll) - 0.0534, its hip targets jumping by up to 2.2 rad in
+        # 75 % of the 8 ms control steps on the gyro's noise. In open loop the grammar's divisor is a
+        # constant, harmless, so the open-loop set keeps pdiv (and the runs made with it).
+        primitives = replace(primitives, functions=tuple((name, 0.0 if name == "pdiv" else weight)
+                                                         for name, weight in primitives.functions))
     if grammar == "none":
         limits = dict(max_depth=6, max_size=25, init_depth=(1, 3))
     else:
