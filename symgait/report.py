@@ -24,6 +24,7 @@ METRIC_KEYS: tuple[tuple[str, str, str, str], ...] = (
     ("saturated_fraction", "steps with a servo at full duty", "", ".3f"),
     ("envelope_fraction", "steps beyond the torque-speed line", "", ".4f"),
     ("peak_power", "peak joint power", "W", ".2f"),
+    ("jump_fraction", "control ticks with a target jump > 0.1 rad", "", ".4f"),
     ("seed", "world seed", "", ""),
 )
 

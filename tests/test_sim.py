@@ -452,3 +452,31 @@ def test_an_unrecorded_episode_measures_only_what_its_controller_reads_and_the_r
 def test_a_bad_sensor_inputs_is_a_clear_error():
     with pytest.raises(ConfigError, match="bad sensor_inputs.*no_such_sensor"):
         run_episode(_Probe(("no_such_sensor",)), WorldConfig(), 0.1)
+
+
+class _Chatter:
+    """The crouch with one knee target flipping by ``step`` rad at every tick from t >= 0.1 s."""
+
+    def __init__(self, step):
+        self.step_rad, self.base, self.ticks = step, StandingController().targets, 0
+
+    def reset(self):
+        self.ticks = 0
+
+    def step(self, t, obs):
+        q = self.base.copy()
+        if t >= 0.1:
+            self.ticks += 1
+            q[joint_index("j_tibia_l")] += self.step_rad * (self.ticks % 2)
+        return q
+
+
+def test_a_target_that_flips_faster_than_the_servo_can_follow_counts_as_a_jump():
+    from symgait.sim._episode import JUMP_RAD
+
+    flips = run_episode(_Chatter(3 * JUMP_RAD), WorldConfig(), 0.5, record=True)
+    knee = flips.timeseries["target_j_tibia_l"].to_numpy()
+    expected = (np.abs(np.diff(knee)) > JUMP_RAD).mean()
+    assert flips.jump_fraction == pytest.approx(expected) and 0.7 < expected < 0.9
+    assert run_episode(_Chatter(0.5 * JUMP_RAD), WorldConfig(), 0.5).jump_fraction == 0.0
+    assert run_episode(StandingController(), WorldConfig(), 0.5).jump_fraction == 0.0

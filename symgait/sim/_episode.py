@@ -31,6 +31,10 @@ import pandas as pd
 from symgait.robot import JOINT_NAMES, LOWER, N_JOINTS, UPPER
 
 from ._metrics import gait_events, wrap_angle
+
+# A target step between two control ticks (8 ms) larger than this is a jump: more than twice what an
+# MX-28 travels in one tick at its no-load speed (5.24 rad/s x 8 ms = 0.042 rad).
+JUMP_RAD = 0.1
 from ._physics import Physics
 from ._placement import place_robot
 from ._sensing import GRAVITY, neutral_observation
@@ -76,6 +80,9 @@ class EpisodeResult:
         without a full stride); step_count: touchdowns of both feet; duty_factor: mean fraction of
         time each foot is in stance (1.0 standing still).
     clamped_fraction: fraction of control ticks where at least one target was clamped to a limit.
+    jump_fraction: fraction of control ticks where some joint's target moved by more than
+        ``JUMP_RAD`` from the tick before: a command the servo cannot follow, as a formula that divides
+        by a sensor crossing zero makes of the sensor's noise (bang-bang chatter).
     seed: the seed the episode's world and sensor noise were drawn from.
     stopped: None, or why the run's ``stop`` rule ended the episode early (``fall_time`` is then None
         and ``duration`` says when; a task scores it as it decides, see ``symgait.walking``).
@@ -105,6 +112,7 @@ class EpisodeResult:
     duty_factor: float | None
     step_count: int
     clamped_fraction: float
+    jump_fraction: float = 0.0
     seed: int = 0
     stopped: str | None = None
     saturated_fraction: float = 0.0
@@ -420,6 +428,7 @@ class _Episode:
             velocity = 0.0
         events = gait_events(t, obs[:, _CLEAR_L:_CLEAR_L + 2], extra[:, 1:3], settle_time=settle)
         cot = energy / (mass * GRAVITY * distance) if distance > 0 else None
+        jumps = np.abs(np.diff(targets, axis=0)) > JUMP_RAD if len(targets) > 1 else np.zeros((0, N_JOINTS), bool)
         timeseries = None
         if self.record:
             columns = ["t", *SENSOR_NAMES, *(f"target_{j}" for j in JOINT_NAMES), *_RECORD_EXTRA]
@@ -430,4 +439,5 @@ class _Episode:
             invalid=invalid, duration=float(duration), energy=energy, cost_of_transport=cot,
             stride_length=events.stride_length, stride_duration=events.stride_duration,
             duty_factor=events.duty_factor, step_count=events.step_count,
-            clamped_fraction=clamped / ticks if ticks else 0.0, timeseries=timeseries)
+            clamped_fraction=clamped / ticks if ticks else 0.0,
+            jump_fraction=float(jumps.any(axis=1).mean()) if len(jumps) else 0.0, timeseries=timeseries)
