@@ -211,7 +211,7 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--preset", default="quick", show_default=True, help="quick, flat, slope or course.")
 @click.option("--population", type=int, default=None, help="Individuals per generation (>= 2).")
 @click.option("--generations", type=click.IntRange(min=1), default=None,
-              help="Generations in all (>= 1); with --resume, extends the run to this many.")
+              help="Generations in all (>= 1); with --resume, the run's new total.")
 @click.option("--budget", type=float, default=None, metavar="EPISODES",
               help="Stop once this many episodes (of --duration) are spent; alone, the budget ends the run. "
                    "With --resume, raises the run's budget.")
@@ -250,8 +250,9 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--dask-local", type=int, default=None, help="Start a local Dask cluster of N workers.")
 @click.option("--run-dir", type=click.Path(path_type=Path), default=None,
               help="Run directory (default: runs/<preset>-seed<S>-<time>).")
-@click.option("--resume", is_flag=True, help="Continue the run in --run-dir (or the latest run) from its checkpoint, with its saved "
-                   "settings; --generations or --budget extend it.")
+@click.option("--resume", is_flag=True,
+              help="Continue the run in --run-dir (or the latest run) from its checkpoint, with its saved settings; "
+                   "--generations or --budget set its new limits (at least what it has done).")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
            early_fall_penalty, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
@@ -275,7 +276,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
     try:
         if resume:
             # --generations and --budget may extend the run; every other setting is the saved one
-            given = {"--population": population, "--slope": slope, "--screen": screen, "--tune": tune or None, "--episodes": episodes,
+            given = {"--population": population, "--slope": slope, "--screen": screen, "--tune": tune or None,
+                     "--episodes": episodes,
                      "--early-stop/--no-early-stop": early_stop,
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,

@@ -349,7 +349,7 @@ def resume_run(run_dir: Path, *, options: EvaluatorOptions = EvaluatorOptions(),
 
 
 def _extend(state: RunState, meta: dict, *, generations: int | None, budget: float | None) -> RunState:
-    """The run with raised limits, written to run.json before any generation runs."""
+    """The run with new limits (at least what it has done), written to run.json before any generation runs."""
     settings, engine = state.settings, state.engine
     if generations is not None and generations < engine.generation:
         raise SettingsError(f"--generations {generations} is fewer than the {engine.generation} this run "
