@@ -84,9 +84,14 @@ def test_a_seed_that_is_not_a_sentence_is_a_clear_error():
 def _grammar_genomes(seed: int, feedback: bool, rounds: int = 2) -> list[Genome]:
     config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=feedback), population_size=8, max_depth=7,
                       max_size=35, init_depth=(1, 3))
+    return _genomes_and_offspring(config, seed, size=6, rounds=rounds)
+
+
+def _genomes_and_offspring(config: GPConfig, seed: int, *, size: int, rounds: int) -> list[Genome]:
+    """A random population of ``config`` and ``rounds`` generations of every operator's children."""
     rng = np.random.default_rng(seed)
     prims = Primitives(config.primitives)
-    pop = ramped_half_and_half(rng, prims, config, 6)
+    pop = ramped_half_and_half(rng, prims, config, size)
     variation = Variation(prims, config)
     out = list(pop)
     for _ in range(rounds):  # the operators' children too, and their children's
@@ -197,19 +202,6 @@ def test_old_checkpoints_load_untyped_and_continue_bit_identically(run):
     assert hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16] == _OLD_ENGINE_DIGESTS[run]
 
 
-def _preset_genomes(config: GPConfig, seed: int) -> list[Genome]:
-    rng = np.random.default_rng(seed)
-    prims = Primitives(config.primitives)
-    pop = ramped_half_and_half(rng, prims, config, 40)
-    variation = Variation(prims, config)
-    out = list(pop)
-    for _ in range(3):
-        pop = [c for name in VARIATION_OPERATORS
-               for c in variation.apply(name, rng, [pop[int(rng.integers(len(pop)))], pop[int(rng.integers(len(pop)))]])]
-        out += pop
-    return out
-
-
 def test_with_sensory_leaves_the_gait_grammar_divides_by_nothing():
     # a sensory divisor crosses zero: a pole that turns sensor noise into bang-bang hip commands
     from symgait.evolution import settings_from_preset
@@ -219,5 +211,5 @@ def test_with_sensory_leaves_the_gait_grammar_divides_by_nothing():
     opened = settings_from_preset("quick").gp
     assert dict(closed.primitives.functions)["pdiv"] == 0 < dict(opened.primitives.functions)["pdiv"]
     for seed in range(3):
-        assert not uses_pdiv(_preset_genomes(closed, seed))
-    assert uses_pdiv(_preset_genomes(opened, 0))  # the check sees pdiv where the set has it
+        assert not uses_pdiv(_genomes_and_offspring(closed, seed, size=40, rounds=3))
+    assert uses_pdiv(_genomes_and_offspring(opened, 0, size=40, rounds=3))  # the check sees pdiv where the set has it

@@ -31,15 +31,15 @@ import pandas as pd
 from symgait.robot import JOINT_NAMES, LOWER, N_JOINTS, UPPER
 
 from ._metrics import gait_events, wrap_angle
-
-# A target step between two control ticks (8 ms) larger than this is a jump: more than twice what an
-# MX-28 travels in one tick at its no-load speed (5.24 rad/s x 8 ms = 0.042 rad).
-JUMP_RAD = 0.1
 from ._physics import Physics
 from ._placement import place_robot
 from ._sensing import GRAVITY, neutral_observation
 from ._world import ConfigError, WorldConfig
 from .observation import N_SENSORS, SENSOR_NAMES, groups_read, sensor_index
+
+# A target step between two control ticks (8 ms) larger than this is a jump: more than twice what an
+# MX-28 travels in one tick at its no-load speed (5.24 rad/s x 8 ms = 0.042 rad).
+JUMP_RAD = 0.1
 
 __all__ = ["EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "MAX_SPEED"]
 
@@ -428,7 +428,7 @@ class _Episode:
             velocity = 0.0
         events = gait_events(t, obs[:, _CLEAR_L:_CLEAR_L + 2], extra[:, 1:3], settle_time=settle)
         cot = energy / (mass * GRAVITY * distance) if distance > 0 else None
-        jumps = np.abs(np.diff(targets, axis=0)) > JUMP_RAD if len(targets) > 1 else np.zeros((0, N_JOINTS), bool)
+        jumped = (np.abs(np.diff(targets, axis=0)) > JUMP_RAD).any(axis=1)  # per tick after the first
         timeseries = None
         if self.record:
             columns = ["t", *SENSOR_NAMES, *(f"target_{j}" for j in JOINT_NAMES), *_RECORD_EXTRA]
@@ -440,4 +440,4 @@ class _Episode:
             stride_length=events.stride_length, stride_duration=events.stride_duration,
             duty_factor=events.duty_factor, step_count=events.step_count,
             clamped_fraction=clamped / ticks if ticks else 0.0,
-            jump_fraction=float(jumps.any(axis=1).mean()) if len(jumps) else 0.0, timeseries=timeseries)
+            jump_fraction=float(jumped.mean()) if jumped.size else 0.0, timeseries=timeseries)
