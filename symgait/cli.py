@@ -236,6 +236,9 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--early-fall-penalty", type=float, default=None,
               help="Metres more for a fall at the start, scaled by the fraction of the episode lost "
                    "(default: 2 in the quick preset without --feedback, 0 otherwise).")
+@click.option("--jump-weight", type=float, default=None,
+              help="Metres a gait loses per unit share of control ticks in which a joint target jumps by "
+                   "more than 0.1 rad (default 5; 0 lets commands chatter).")
 @click.option("--aggregate", default=None,
               help="How the conditions' scores make the fitness: mean (the default) or min (the worst slope).")
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
@@ -255,7 +258,7 @@ def _variation_weights(pairs) -> dict | None:
                    "--generations or --budget set its new limits (at least what it has done).")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
-           early_fall_penalty, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
+           early_fall_penalty, jump_weight, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
            dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
@@ -281,7 +284,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                      "--early-stop/--no-early-stop": early_stop,
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
-                     "--seed-gait": seed_gait, "--aggregate": aggregate,
+                     "--jump-weight": jump_weight, "--seed-gait": seed_gait, "--aggregate": aggregate,
                      "--scaled-inputs": scaled_inputs or None, "--variation": variation or None}
             clash = [k for k, v in given.items() if v is not None]
             if clash:
@@ -295,7 +298,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,
                                             duration=duration, seed_with_baseline=seed_baseline,
                                             fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
-                                            seed_gait=seed_gait, aggregate=aggregate,
+                                            jump_weight=jump_weight, seed_gait=seed_gait, aggregate=aggregate,
                                             scaled_inputs=scaled_inputs, variation=_variation_weights(variation),
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
                                             early_stop=early_stop is not False, skip_after_fall=skip_after_fall)

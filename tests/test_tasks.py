@@ -5,6 +5,7 @@ from dataclasses import replace
 from types import SimpleNamespace
 
 import pytest
+import sympy
 
 from symgait.evolution import EPISODE_METRICS, GaitFitness
 from symgait.gp import Genome
@@ -79,12 +80,49 @@ def test_the_fall_time_of_a_real_episode_counts_against_the_task_duration():
     assert episode_score(result, task) < episode_score(result, replace(task, early_fall_penalty=0.0)) - 0.5
 
 
+def test_a_command_that_chatters_costs_its_share_of_jumping_ticks():
+    # A knee at the 30th harmonic (0.15*sin(30*phi)) moves up to 0.15 rad per 8 ms tick once the gait's
+    # 2-stride ramp is over: faster than the servo, as a gain on sensor noise is. Same episode, scored
+    # with and without the charge.
+    phi = INPUT_SYMBOLS[0]
+    smooth = make_task("flat", duration=4.0)
+    charged = replace(smooth, jump_weight=5.0)
+    exprs = [0 * phi] * len(smooth.evolved_dofs)
+    exprs[smooth.evolved_dofs.index("knee")] = sympy.sin(30 * phi)
+    genome = Genome.from_formulas(dict(zip(smooth.evolved_dofs, exprs)), smooth.evolved_dofs)
+    free, metrics = GaitFitness(smooth)(genome)
+    cost, metrics_charged = GaitFitness(charged)(genome)
+    assert metrics["jump_fraction"] == metrics_charged["jump_fraction"] > 0.1
+    assert cost == pytest.approx(free - 5.0 * metrics["jump_fraction"])
+    # the CPG's commands are smooth: the charge costs it nothing
+    cpg = baseline_spec()
+    cpg_genome = Genome.from_formulas({d: cpg.formula(d) / smooth.amplitude for d in smooth.evolved_dofs},
+                                      smooth.evolved_dofs)
+    assert GaitFitness(charged)(cpg_genome) == GaitFitness(smooth)(cpg_genome)
+
+
+def test_every_preset_charges_for_chatter_and_old_runs_keep_their_free_chatter():
+    from symgait.evolution import SettingsError, settings_from_preset
+    from symgait.evolution._settings import JUMP_WEIGHT, PRESETS
+
+    for preset in PRESETS:
+        for feedback in (False, True):
+            assert settings_from_preset(preset, feedback=feedback).task.jump_weight == JUMP_WEIGHT > 0
+    assert settings_from_preset("quick", jump_weight=0.0).task.jump_weight == 0.0
+    with pytest.raises(SettingsError, match="--jump-weight must be a number of metres >= 0"):
+        settings_from_preset("quick", jump_weight=-1.0)
+    saved = settings_from_preset("quick").task.to_dict()
+    del saved["jump_weight"]  # a run saved before the charge
+    assert WalkTask.from_dict(saved).jump_weight == 0.0
+
+
 @pytest.mark.parametrize("overrides, message", [
     ({"duration": -1.0}, "duration"), ({"stride_duration": 0.0}, "stride duration"),
     ({"slopes": (45.0,)}, "slopes"), ({"evolved_dofs": ("elbow",)}, "unknown leg DOF"),
     ({"amplitude": 0.0}, "amplitude"), ({"fall_penalty": -1.0}, "fall_penalty"),
     ({"early_fall_penalty": float("nan")}, "early_fall_penalty"),
     ({"aggregate": "median"}, "aggregate must be one of mean, min"),
+    ({"jump_weight": -0.5}, "jump_weight"),
 ])
 def test_bad_task_settings_say_what_to_fix(overrides, message):
     with pytest.raises(ValueError, match=message):

@@ -15,7 +15,8 @@ __all__ = ["GaitFitness", "evaluate_gait", "EPISODE_METRICS"]
 
 # Metrics kept with every score (first condition's episode; distance and falls also per condition).
 EPISODE_METRICS = ("distance", "velocity", "lateral_drift", "fell", "fall_time", "invalid", "stopped",
-                   "cost_of_transport", "stride_length", "stride_duration", "duty_factor", "energy")
+                   "cost_of_transport", "stride_length", "stride_duration", "duty_factor", "energy",
+                   "jump_fraction")
 
 _SIMULATIONS: dict = {}
 

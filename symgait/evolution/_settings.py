@@ -142,12 +142,19 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # seeds ended on gaits that fall where seed 0 with every world run found a walker by generation 5; the
 # penalty, seed 0's best walked 9 of 10 held-out worlds at 0.029 m/s with it, 10 of 10 at 0.046
 # without (results/main_command/). So they apply without --feedback, unless the user sets them.
+# Every preset charges for commands that chatter (WalkTask.jump_weight): 5 m per unit share of control
+# ticks with a target jump. Without a charge, feedback runs climbed gains on sensor noise: seed 4's
+# hip pitch divided by the roll rate, seed 0's was 0.6*load; their targets jumped in 76 % and 44 % of
+# ticks on the 10 held-out worlds and the robots vibrated forward, out of the world in half of them.
+# At 5 m a jump in 10 % of ticks costs 0.5 m, what a gait at 0.04 m/s walks in a 12 s episode, so a
+# smooth walker beats a faster one that jumps that often (feedback seed 2: 0.090 m/s, 11 %).
+JUMP_WEIGHT = 5.0
 PRESETS: dict[str, tuple[str, dict, int, int, bool, dict]] = {
-    "quick": ("flat", {"duration": 12.0, "episodes": 3}, 40, 14, False,
+    "quick": ("flat", {"duration": 12.0, "episodes": 3, "jump_weight": JUMP_WEIGHT}, 40, 14, False,
               {"skip_after_fall": True, "early_fall_penalty": 2.0}),
-    "flat": ("flat", {"duration": 12.0}, 60, 25, False, {}),
-    "slope": ("slope", {"duration": 12.0}, 60, 25, True, {}),
-    "course": ("course", {"duration": 20.0}, 60, 25, True, {}),
+    "flat": ("flat", {"duration": 12.0, "jump_weight": JUMP_WEIGHT}, 60, 25, False, {}),
+    "slope": ("slope", {"duration": 12.0, "jump_weight": JUMP_WEIGHT}, 60, 25, True, {}),
+    "course": ("course", {"duration": 20.0, "jump_weight": JUMP_WEIGHT}, 60, 25, True, {}),
 }
 
 
@@ -157,7 +164,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          duration: float | None = None, seed_with_baseline: bool = False,
                          timeout: float | None = None, slopes: tuple[float, ...] | None = None,
                          fall_penalty: float | None = None, early_fall_penalty: float | None = None,
-                         seed_gait: str | None = None, aggregate: str | None = None,
+                         jump_weight: float | None = None, seed_gait: str | None = None, aggregate: str | None = None,
                          scaled_inputs: bool = False, variation: dict | None = None,
                          grammar: str = "motion", round_offspring: bool = False,
                          budget: float | None = None, screen: float | None = None,
@@ -175,6 +182,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     budget: episodes (of the task's length) after which no generation starts; without ``generations``
         the budget alone ends the run.
     screen: seconds of a one-condition screen episode before the full evaluation (None: no screen).
+    jump_weight: metres a gait loses per unit share of control ticks with a target jump
+        (``WalkTask.jump_weight``); None: the preset's (``JUMP_WEIGHT``).
     tune: constant tuning by CMA-ES (True: the default ``TuningConfig``, or a ``TuningConfig``).
     episodes: randomised episodes per condition (default: the preset's, 3 for quick, 1 for the others); their worlds come from the run's seed.
     early_stop: end hopeless episodes early by the task's rule (``symgait.walking.EarlyStop``: no
@@ -206,9 +215,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["duration"] = duration
     if stride_duration is not None:
         overrides["stride_duration"] = stride_duration
-    for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty)):
+    for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty),
+                        ("jump_weight", jump_weight)):
         if value is not None:
-            if not (math.isfinite(value) and value >= 0):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
                 raise SettingsError(f"--{name.replace('_', '-')} must be a number of metres >= 0, got {value}")
             overrides[name] = float(value)
     if aggregate is not None:

@@ -5,6 +5,7 @@ A task is plain data (``WalkTask``) plus plain functions of episodes. The fitnes
 the course) of the episode score
 
     score = distance - drift_weight * |lateral_drift| - fall_cost - energy_weight * energy_term
+            - jump_weight * jump_fraction
 
     distance      forward displacement of the centre of mass along the course (m)
     fall_cost     0 if the robot stayed up, else fall_penalty + early_fall_penalty * (1 - fall_time / duration)
@@ -13,6 +14,10 @@ the course) of the episode score
                   (no forward progress, out of the corridor; ``symgait.walking._termination``) costs
                   as a fall at the time it stopped
     energy_term   cost of transport, only when the task's energy_weight > 0
+    jump_fraction share of control ticks in which some joint target moved more than 0.1 rad since the
+                  tick before (``symgait.sim`` measures it): a command that chatters, faster than the
+                  servo can follow, typically a gain on sensor noise. Such commands move the simulated
+                  robot (by vibration), so unless they cost, the search climbs them.
 
 and an invalid episode (NaN targets, exploding state) scores ``INVALID_SCORE``. With ``episodes`` K > 1
 a condition's score is the mean over K randomised worlds, the worlds of episode k of condition c drawn
@@ -61,7 +66,8 @@ FITNESS_FORMULA = (
     "fitness = mean (aggregate 'mean') or minimum (aggregate 'min') over conditions of "
     "[distance - drift_weight*|lateral_drift| "
     "- (fell or stopped early ? fall_penalty + early_fall_penalty*(1 - end_time/episode_duration) : 0) "
-    f"- energy_weight*cost_of_transport]; invalid episode = {INVALID_SCORE}"
+    "- energy_weight*cost_of_transport - jump_weight*jump_fraction]; "
+    f"invalid episode = {INVALID_SCORE}"
 )
 
 # How the conditions' scores become one fitness. The worst condition suits a range of slopes: with the mean,
@@ -86,6 +92,9 @@ class WalkTask:
     posture: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
     drift_weight: float = 0.5
     energy_weight: float = 0.0
+    # Metres a gait loses per unit share of ticks with a target jump (0, as every run before
+    # 17 December 2026: chatter was free).
+    jump_weight: float = 0.0
     amplitude: float = 0.15
     fall_penalty: float = FALL_PENALTY
     early_fall_penalty: float = 0.0
@@ -133,7 +142,7 @@ class WalkTask:
                 raise ValueError(f"unknown leg DOF {dof!r}; choose from {', '.join(LEG_DOFS)}")
         if not (self.amplitude > 0 and math.isfinite(self.amplitude)):
             raise ValueError(f"amplitude must be a positive number of radians, got {self.amplitude}")
-        for name in ("fall_penalty", "early_fall_penalty"):
+        for name in ("fall_penalty", "early_fall_penalty", "jump_weight"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number of metres >= 0, got {value}")
@@ -208,6 +217,8 @@ def episode_score(result, task: WalkTask) -> float:
     if task.energy_weight > 0:
         cot = result.cost_of_transport
         score -= task.energy_weight * (cot if cot is not None and math.isfinite(cot) else 10.0)
+    if task.jump_weight > 0:
+        score -= task.jump_weight * float(getattr(result, "jump_fraction", 0.0))
     return score if math.isfinite(score) else INVALID_SCORE
 
 
