@@ -69,7 +69,13 @@ def test_tiny_evolve_writes_a_complete_run(tiny_run):
     assert [h["generation"] for h in history] == [0, 1, 2]
     assert all((h["retried"], h["infrastructure_failures"], h["hangs"]) == (0, 0, 0) for h in history)
     table = symgait("table", env=env).stdout
-    assert "rank" in table and "knee" in table
+    assert "rank" in table and "knee" in table and "jump_fraction" in table
+    import pandas as pd
+
+    # every scored gait says how often its commands jump (a number, 0 for the smooth ones)
+    jumps = pd.read_csv(run / "results.csv")["jump_fraction"]
+    assert jumps.notna().all() and jumps.between(0.0, 1.0).all()
+    assert meta["settings"]["task"]["jump_weight"] == 5.0
 
 
 def test_export_best_after_evolve(tiny_run, tmp_path):

@@ -22,7 +22,7 @@ __all__ = ["ranked_entries", "results_table", "write_results", "gait_from_run", 
            "gait_from_genome_data"]
 
 TABLE_COLUMNS = ("rank", "fitness", "distance", "velocity", "fell", "cost_of_transport", "stride_length",
-                 "stride_duration", "duty_factor", "complexity", "generation")
+                 "stride_duration", "duty_factor", "jump_fraction", "complexity", "generation")
 
 
 def ranked_entries(state: RunState) -> list:
