@@ -46,7 +46,8 @@ def test_every_method_trains_on_its_seeds_worlds_and_is_validated_on_the_held_ou
     for run in (r for r in result["runs"] if r["method"] == "cma-cpg"):
         # the peer's best scores what it scored in training on the K worlds of its seed, recomputed here
         task = make_task("flat", duration=0.75, posture=dict(baseline_spec().posture),
-                         stride_duration=BASELINE.stride_duration, episodes=2, world_seed=run["seed"])
+                         stride_duration=BASELINE.stride_duration, episodes=2, world_seed=run["seed"],
+                         jump_weight=5.0)
         assert CPGFitness(task)(run["x"])[0] == run["training_fitness"]
         assert set(run["params"]) == {"crouch", "lean", "balance", "flexion", "flexion_phase", "compass",
                                       "compass_phase"}
@@ -106,6 +107,19 @@ def test_episodes_to_walking_and_success_follow_the_best_gait_so_far():
     assert out["episodes_to_walking"] == 9 and not out["success"]
     out = run_outcome([(9, falls)], cpg_velocity=0.01)  # fast but falling is no success
     assert out["episodes_to_walking"] is None and not out["success"]
+
+
+def test_every_method_is_scored_by_the_same_fitness():
+    from symgait.evolution._settings import settings_from_preset
+    from symgait.evolution.bench_search import cma_task
+
+    config = SearchBenchConfig(**TINY)
+    gp_task = settings_from_preset("flat", duration=config.duration, episodes=config.episodes, seed=1).task
+    peer_task = cma_task(config, 1)
+    same = ("duration", "episodes", "world_seed", "drift_weight", "energy_weight", "jump_weight", "fall_penalty",
+            "early_fall_penalty", "aggregate", "slopes", "sim_model", "early_stop")
+    assert {k: getattr(peer_task, k) for k in same} == {k: getattr(gp_task, k) for k in same}
+    assert peer_task.jump_weight > 0
 
 
 def test_cpg_params_keep_the_stride_duration():

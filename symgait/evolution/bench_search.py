@@ -58,7 +58,7 @@ from symgait.walking import (BASELINE, WALKING_VELOCITY, WALKS_RATE, CPGParams, 
 
 from ._fitness import _simulation, evaluate_gait
 from ._screening import ScreenedMap
-from ._settings import settings_from_preset
+from ._settings import JUMP_WEIGHT, settings_from_preset
 
 __all__ = ["SearchBenchConfig", "SearchBenchError", "bench_search", "search_markdown", "gait_validation",
            "run_outcome", "validation_task", "cma_task", "METHODS", "STARTS", "CPG_BOUNDS"]
@@ -248,9 +248,11 @@ def _box() -> tuple[np.ndarray, np.ndarray]:
 
 
 def cma_task(config: SearchBenchConfig, seed: int):
-    """The peer's training task: the GP's worlds (K from the run's seed) with the CPG's posture and stride."""
+    """The peer's training task: the GP's worlds (K from the run's seed) and fitness (the presets'
+    charge for chatter), with the CPG's posture and stride."""
     return make_task("flat", duration=config.duration, posture=dict(baseline_spec().posture),
-                     stride_duration=BASELINE.stride_duration, episodes=config.episodes, world_seed=seed)
+                     stride_duration=BASELINE.stride_duration, episodes=config.episodes, world_seed=seed,
+                     jump_weight=JUMP_WEIGHT)
 
 
 def _run_cma(config: SearchBenchConfig, seed: int, start: str, run_map) -> tuple[list, dict]:
