@@ -340,7 +340,16 @@ def table(run, with_latex):
         # results.csv is the table of the checkpoint it was written after; a run still evolving (or
         # extended) has a newer checkpoint, whose table is made here and not written into its directory
         fresh = csv.is_file() and csv.stat().st_mtime >= (state.run_dir / CHECKPOINT_FILE).stat().st_mtime
-        data = pd.read_csv(csv) if fresh else results_table(state)
+        data = None
+        if fresh:
+            try:
+                data = pd.read_csv(csv)
+            except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+                data = None  # a damaged table: the checkpoint's is made instead
+        if data is None or "rank" not in data.columns:
+            data = results_table(state)
+        # a table written before a column existed (jump_fraction, 17 December 2026) shows it as "-"
+        data = data.reindex(columns=list(dict.fromkeys([*TABLE_COLUMNS, *data.columns])))
     except RunError as exc:
         raise CLIError(str(exc)) from None
     from symgait.evolution._results import model_text

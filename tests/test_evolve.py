@@ -393,3 +393,25 @@ def test_the_table_of_a_run_whose_checkpoint_moved_on_is_made_from_the_checkpoin
     out = symgait("table", run, env=runs_env).stdout
     assert "stale-knee" not in out and "knee" in out
     assert pd.read_csv(csv)["knee"].eq("stale-knee").all()  # and nothing is written into the run
+
+
+def test_the_table_of_an_older_or_damaged_results_file_is_printed_without_a_traceback(tiny_run, tmp_path, runs_env):
+    import pandas as pd
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run[0], run)
+    csv = run / "results.csv"
+    checkpoint_time = (run / "checkpoint.json").stat().st_mtime
+    # written before the jump_fraction column existed
+    pd.read_csv(csv).drop(columns=["jump_fraction"]).assign(knee="old-knee").to_csv(csv, index=False)
+    os.utime(csv, (checkpoint_time + 10, checkpoint_time + 10))
+    out = symgait("table", run, env=runs_env).stdout
+    assert "old-knee" in out and "| jump_fraction |" in out
+    header = next(line for line in out.splitlines() if line.startswith("| rank"))
+    first = next(line for line in out.splitlines() if line.startswith("| 1 |"))
+    assert first.split("|")[header.split("|").index(" jump_fraction ")].strip() == "-"
+    # a damaged one: the table is made from the checkpoint
+    csv.write_bytes(b"\xff\xfe\x00garbage\n\"unclosed")
+    os.utime(csv, (checkpoint_time + 10, checkpoint_time + 10))
+    proc = symgait("table", run, env=runs_env, check=False)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr and "| 1 |" in proc.stdout
