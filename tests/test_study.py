@@ -137,6 +137,7 @@ def test_the_committed_runs_are_what_the_study_commands_start(results, seed_base
     from pathlib import Path
 
     from symgait.evolution import load_run
+    from symgait.evolution._settings import JUMP_WEIGHT
     from symgait.runs import CHECKPOINT_FILE, is_run_dir
     from symgait.study import kind_of, variant_settings
 
@@ -150,15 +151,16 @@ def test_the_committed_runs_are_what_the_study_commands_start(results, seed_base
     for run in runs:
         kind, seed = kind_of(run.name), int(run.name.rpartition("-s")[2])
         saved = load_run(run).settings
-        # but for the simulation model that scores it and the posture of the CPG re-tuned for it: the
-        # committed runs were scored by the velocity-servo model, and the commands now start the same
-        # run on the MX-28 model
-        assert saved.task.sim_model == "velocity-servo/0", run.name
+        # but for the simulation model that scores it, the posture of the CPG re-tuned for it and the
+        # charge for chattering commands: the committed runs were scored by the velocity-servo model,
+        # with chatter free, and the commands now start the same run on the MX-28 model, charged
+        assert saved.task.sim_model == "velocity-servo/0" and saved.task.jump_weight == 0.0, run.name
         started = variant_settings(config, kind, seed)
         assert started.task.sim_model == "mx28-motor/1" and started.task.world_seed == seed
+        assert started.task.jump_weight == JUMP_WEIGHT
         same_model = replace(started, task=replace(started.task, sim_model=saved.task.sim_model,
                                                    world_seed=saved.task.world_seed,
-                                                   posture=saved.task.posture))
+                                                   posture=saved.task.posture, jump_weight=0.0))
         assert saved == same_model, run.name
 
 
