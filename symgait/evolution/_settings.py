@@ -218,7 +218,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty),
                         ("jump_weight", jump_weight)):
         if value is not None:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+            numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not (numeric and math.isfinite(value) and value >= 0):
                 raise SettingsError(f"--{name.replace('_', '-')} must be a number of metres >= 0, got {value}")
             overrides[name] = float(value)
     if aggregate is not None:
