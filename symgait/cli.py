@@ -244,6 +244,9 @@ def _variation_weights(pairs) -> dict | None:
 @click.option("--seed-baseline", is_flag=True, help="Put the hand-tuned CPG into the initial population.")
 @click.option("--seed-gait", default=None,
               help="Put this hand-tuned gait into the initial population: baseline, cpg-short or cpg-short-fb.")
+@click.option("--from-run", type=click.Path(path_type=Path), default=None, metavar="RUN",
+              help="Start from a finished run's hall of fame and last population (e.g. a --feedback stage "
+                   "after an open-loop run) instead of random trees.")
 @click.option("--scaled-inputs", is_flag=True,
               help="Sensory leaves read each input divided by its typical magnitude, not in physical units.")
 @click.option("--variation", multiple=True, metavar="NAME=WEIGHT",
@@ -258,8 +261,8 @@ def _variation_weights(pairs) -> dict | None:
                    "--generations or --budget set its new limits (at least what it has done).")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
-           early_fall_penalty, jump_weight, aggregate, seed_baseline, seed_gait, scaled_inputs, variation, workers, scheduler,
-           dask_local, run_dir, resume, quiet):
+           early_fall_penalty, jump_weight, aggregate, seed_baseline, seed_gait, from_run, scaled_inputs, variation, workers,
+           scheduler, dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
@@ -285,7 +288,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
                      "--fall-penalty": fall_penalty, "--early-fall-penalty": early_fall_penalty,
                      "--jump-weight": jump_weight, "--seed-gait": seed_gait, "--aggregate": aggregate,
-                     "--scaled-inputs": scaled_inputs or None, "--variation": variation or None}
+                     "--scaled-inputs": scaled_inputs or None, "--variation": variation or None,
+                     "--from-run": from_run}
             clash = [k for k, v in given.items() if v is not None]
             if clash:
                 raise CLIError(f"--resume continues a run with its saved settings; drop {', '.join(clash)}")
@@ -301,7 +305,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                                             jump_weight=jump_weight, seed_gait=seed_gait, aggregate=aggregate,
                                             scaled_inputs=scaled_inputs, variation=_variation_weights(variation),
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
-                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall)
+                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall,
+                                            from_run=from_run)
             if run_dir is None:
                 import datetime as dt
 

@@ -28,7 +28,7 @@ from typing import Protocol
 
 from symgait.evaluation import (DEFAULT_RETRIES, HANG, EvalFailure, EvaluatorError, RetryReport,
                                 make_evaluator, map_with_retries)
-from symgait.gp import FAILED, GPEngine, Score, TransientScore, evolve
+from symgait.gp import FAILED, Genome, GPEngine, Score, TransientScore, evolve
 from symgait.gp._tuning import ConstantTuner
 from symgait.runs import (CHECKPOINT_FILE, HISTORY_FILE, RUN_FILE, RUN_FORMAT, RunError, atomic_write_text,
                           check_run_dir_free, is_run_dir, mark_latest, read_json, write_json)
@@ -304,6 +304,10 @@ def start_run(settings: EvolveSettings, run_dir: Path, *, options: EvaluatorOpti
     check_run_dir_free(run_dir)
     started = time.perf_counter()
     initial = [_baseline_genome(settings)] if settings.seed_with_baseline else []
+    if settings.from_run is not None:  # a second stage: the source's genomes, after any seeded gait
+        keys = {Genome.from_formulas(g, settings.gp.slots).key for g in initial}
+        carried = [g for g in settings.from_run.parsed(settings.gp) if g.key not in keys]
+        initial += carried[:settings.gp.population_size - len(initial)]
     tuner = None if settings.tuning is None else ConstantTuner(config=settings.tuning, seed=settings.seed)
     engine = GPEngine(config=settings.gp, seed=settings.seed, initial=initial, tuner=tuner)
     run_dir.mkdir(parents=True, exist_ok=True)

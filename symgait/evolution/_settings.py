@@ -10,6 +10,7 @@ from symgait.gp._tuning import TuningConfig
 from symgait.serialize import FormatError
 from symgait.walking import DEFAULT_EVOLVED_DOFS, FEEDBACK_INPUTS, PHASE, WalkTask, make_task
 
+from ._from_run import FromRun
 from ._screening import ScreenConfig, screen_task
 
 __all__ = ["EvolveSettings", "PRESETS", "settings_from_preset", "SettingsError", "BUDGET_GENERATIONS"]
@@ -37,6 +38,7 @@ class EvolveSettings:
     budget: float | None = None   # episodes of the task's length (symgait.evolution._screening); None: no limit
     screen: ScreenConfig | None = None  # multi-fidelity screen before the full evaluation; None: off
     tuning: TuningConfig | None = None  # CMA-ES constant tuning (memetic GP); None: off
+    from_run: FromRun | None = None  # initial genomes from an earlier run (a second stage); None: random trees
 
     def __post_init__(self):
         if isinstance(self.generations, bool) or not isinstance(self.generations, int) or self.generations < 1:
@@ -70,6 +72,11 @@ class EvolveSettings:
                 if why:
                     raise SettingsError(f"--seed-gait {self.seed_gait}: its {dof} formula is not a sentence of the "
                                         f"{self.gp.primitives.grammar} grammar ({why}); seed it with --grammar none")
+        if self.from_run is not None:
+            try:
+                self.from_run.parsed(self.gp)
+            except FormatError as exc:
+                raise SettingsError(f"--from-run {self.from_run.source}: {exc}") from None
 
     @property
     def feedback(self) -> bool:
@@ -88,7 +95,8 @@ class EvolveSettings:
                 "seed_with_baseline": self.seed_with_baseline, "timeout": self.timeout,
                 "seed_gait": self.seed_gait, "budget": self.budget,
                 "screen": None if self.screen is None else self.screen.to_dict(),
-                "tuning": None if self.tuning is None else self.tuning.to_dict()}
+                "tuning": None if self.tuning is None else self.tuning.to_dict(),
+                "from_run": None if self.from_run is None else self.from_run.to_dict()}
 
     @classmethod
     def from_dict(cls, data: dict) -> "EvolveSettings":
@@ -99,7 +107,8 @@ class EvolveSettings:
                        timeout=data.get("timeout"), seed_gait=str(data.get("seed_gait", "baseline")),
                        budget=data.get("budget"),
                        screen=None if data.get("screen") is None else ScreenConfig.from_dict(data["screen"]),
-                       tuning=None if data.get("tuning") is None else TuningConfig.from_dict(data["tuning"]))
+                       tuning=None if data.get("tuning") is None else TuningConfig.from_dict(data["tuning"]),
+                       from_run=None if data.get("from_run") is None else FromRun.from_dict(data["from_run"]))
         except FormatError as exc:
             raise SettingsError(f"run settings: {exc}") from None
         except (KeyError, TypeError) as exc:
@@ -169,7 +178,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          grammar: str = "motion", round_offspring: bool = False,
                          budget: float | None = None, screen: float | None = None,
                          tune: bool | TuningConfig = False, episodes: int | None = None,
-                         early_stop: bool = True, skip_after_fall: bool | None = None) -> EvolveSettings:
+                         early_stop: bool = True, skip_after_fall: bool | None = None,
+                         from_run=None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
@@ -191,6 +201,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     skip_after_fall: with K > 1, run no more of a condition's worlds after a fall there, scoring each as
         the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick without feedback, off
         otherwise).
+    from_run: a finished run's directory whose hall of fame and last population start this run
+        (``symgait.evolution._from_run``), e.g. a feedback stage after an open-loop run; None: random trees.
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -270,11 +282,16 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                                    or not (math.isfinite(screen) and screen > 0)):
             raise SettingsError(f"--screen must be a positive number of seconds, got {screen!r}")
         tuning = (TuningConfig() if tune is True else tune) or None
-        return EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
-                              seed_with_baseline=seed_with_baseline, timeout=timeout, seed_gait=seed_gait,
-                              budget=None if budget is None else float(budget),
-                              screen=None if screen is None else ScreenConfig(duration=float(screen)),
-                              tuning=tuning)
+        settings = EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
+                                  seed_with_baseline=seed_with_baseline, timeout=timeout, seed_gait=seed_gait,
+                                  budget=None if budget is None else float(budget),
+                                  screen=None if screen is None else ScreenConfig(duration=float(screen)),
+                                  tuning=tuning)
+        if from_run is not None:
+            from ._from_run import from_run as genomes_of_run
+
+            settings = replace(settings, from_run=genomes_of_run(from_run, settings))
+        return settings
     except SettingsError:
         raise
     except ValueError as exc:
