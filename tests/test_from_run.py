@@ -1,0 +1,82 @@
+"""A run started from another run's genomes (`symgait evolve --from-run`): real tiny runs in DART."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from symgait.evolution import (EvaluatorOptions, SettingsError, load_run, resume_run, settings_from_preset,
+                               start_run)
+from symgait.runs import RunError
+
+SERIAL = EvaluatorOptions(workers=0)
+TINY = dict(population=4, duration=1.0, seed=2)
+
+
+@pytest.fixture(scope="module")
+def open_loop_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("from_run") / "open"
+    start_run(settings_from_preset("quick", generations=2, **TINY), run, options=SERIAL)
+    return run
+
+
+def _ranked_keys(state):
+    return [e.genome.key for e in sorted(state.engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))]
+
+
+def test_a_feedback_stage_starts_from_the_sources_hall_of_fame_and_population(open_loop_run, tmp_path):
+    source = load_run(open_loop_run)
+    settings = settings_from_preset("quick", generations=1, feedback=True, from_run=open_loop_run, **TINY)
+    record = settings.from_run
+    assert (record.source, record.generation, record.episodes) == ("open", 2, source.engine.cost)
+    carried = [g.key for g in record.parsed(settings.gp)]
+    expected = list(dict.fromkeys(_ranked_keys(source) + [g.key for g in source.engine.population]))[:4]
+    assert carried == expected
+    stage = start_run(settings, tmp_path / "stage", options=SERIAL)
+    # the source's fittest gait is scored in the stage's first generation, under the stage's task
+    assert _ranked_keys(source)[0] in stage.engine.cache
+    assert stage.engine.history[0].evaluations <= len(carried)  # no random trees were needed
+    assert load_run(tmp_path / "stage").settings == settings
+
+
+def test_a_stage_resumes_without_its_source_and_is_the_uninterrupted_run(open_loop_run, tmp_path):
+    source = tmp_path / "open"
+    shutil.copytree(open_loop_run, source)
+    whole = start_run(settings_from_preset("quick", generations=2, feedback=True, from_run=source, **TINY),
+                      tmp_path / "whole", options=SERIAL)
+    start_run(settings_from_preset("quick", generations=1, feedback=True, from_run=source, **TINY),
+              tmp_path / "part", options=SERIAL)
+    shutil.rmtree(source)  # run.json holds the genomes: the source is not read again
+    part = resume_run(tmp_path / "part", options=SERIAL, generations=2)
+    assert part.engine.hall_of_fame.to_list() == whole.engine.hall_of_fame.to_list()
+    assert [g.key for g in part.engine.population] == [g.key for g in whole.engine.population]
+
+
+def test_a_source_whose_formulas_mean_something_else_is_refused_with_the_fix(open_loop_run, tmp_path):
+    with pytest.raises(SettingsError, match="stride_duration 1.543, this run has 1.2"):
+        settings_from_preset("quick", feedback=True, stride_duration=1.2, from_run=open_loop_run, **TINY)
+    with pytest.raises(SettingsError, match="does not exist"):
+        settings_from_preset("quick", feedback=True, from_run=tmp_path / "nothing", **TINY)
+    feedback_run = tmp_path / "fb"
+    start_run(settings_from_preset("quick", generations=1, feedback=True, **TINY), feedback_run, options=SERIAL)
+    with pytest.raises(SettingsError, match="sensory leaves; add --feedback"):
+        settings_from_preset("quick", from_run=feedback_run, **TINY)
+
+
+def test_carried_genomes_are_parsed_against_the_operator_table(open_loop_run, tmp_path):
+    run = tmp_path / "stage"
+    start_run(settings_from_preset("quick", generations=1, feedback=True, from_run=open_loop_run, **TINY), run,
+              options=SERIAL)
+    meta = json.loads((run / "run.json").read_text())
+    meta["settings"]["from_run"]["genomes"][0]["formulas"]["knee"] = ["__import__", "os"]
+    (run / "run.json").write_text(json.dumps(meta))
+    with pytest.raises(RunError, match="run.json"):
+        load_run(run)
+
+
+def test_from_run_with_resume_is_a_one_line_error(open_loop_run, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "symgait.cli", "evolve", "--resume", "--run-dir", str(open_loop_run),
+                           "--from-run", str(open_loop_run)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "drop --from-run" in proc.stderr and "Traceback" not in proc.stderr
