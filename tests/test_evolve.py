@@ -75,6 +75,7 @@ def test_tiny_evolve_writes_a_complete_run(tiny_run):
     # every scored gait says how often its commands jump (a number, 0 for the smooth ones)
     jumps = pd.read_csv(run / "results.csv")["jump_fraction"]
     assert jumps.notna().all() and jumps.between(0.0, 1.0).all()
+    assert (pd.read_csv(run / "results.csv")["sensors"] == "-").all()  # an open-loop run reads none
     assert meta["settings"]["task"]["jump_weight"] == 5.0
 
 
@@ -415,3 +416,16 @@ def test_the_table_of_an_older_or_damaged_results_file_is_printed_without_a_trac
     os.utime(csv, (checkpoint_time + 10, checkpoint_time + 10))
     proc = symgait("table", run, env=runs_env, check=False)
     assert proc.returncode == 0 and "Traceback" not in proc.stderr and "| 1 |" in proc.stdout
+
+
+def test_the_results_table_names_the_sensors_a_gait_reads():
+    import sympy
+
+    from symgait.evolution._results import sensors_read
+    from symgait.gp import Genome
+
+    phi, pitch, load = sympy.symbols("phi pitch load")
+    slots = ("hip_pitch", "knee")
+    assert sensors_read(Genome.from_formulas({"knee": sympy.sin(phi + 0.3)}, slots)) == "-"
+    closed = Genome.from_formulas({"knee": sympy.sin(phi) + 0.2 * pitch, "hip_pitch": load * sympy.cos(phi)}, slots)
+    assert sensors_read(closed) == "load,pitch"

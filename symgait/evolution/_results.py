@@ -22,7 +22,15 @@ __all__ = ["ranked_entries", "results_table", "write_results", "gait_from_run", 
            "gait_from_genome_data"]
 
 TABLE_COLUMNS = ("rank", "fitness", "distance", "velocity", "fell", "cost_of_transport", "stride_length",
-                 "stride_duration", "duty_factor", "jump_fraction", "complexity", "generation")
+                 "stride_duration", "duty_factor", "jump_fraction", "sensors", "complexity", "generation")
+
+
+def sensors_read(genome) -> str:
+    """The sensory inputs a genome's formulas read, comma-separated ("-" for an open-loop gait)."""
+    from symgait.walking import PHASE
+
+    names = sorted({s.name for expr in genome.exprs for s in getattr(expr, "free_symbols", ())} - {PHASE})
+    return ",".join(names) or "-"
 
 
 def ranked_entries(state: RunState) -> list:
@@ -44,7 +52,7 @@ def results_table(state: RunState, *, timeout: float = 2.0, limit: int | None = 
     for rank, entry in enumerate(ranked_entries(state)[:limit], start=1):
         m = entry.metrics
         row = {"rank": rank, "fitness": entry.fitness, "complexity": entry.complexity,
-               "generation": entry.generation}
+               "generation": entry.generation, "sensors": sensors_read(entry.genome)}
         for key in TABLE_COLUMNS:
             if key not in row:
                 row[key] = m.get(key)
