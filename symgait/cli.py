@@ -266,7 +266,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
     from symgait.evaluation import EvaluatorError, check_scheduler_address
     from symgait.evolution import (EvaluatorOptions, SettingsError, resume_run, settings_from_preset,
-                                   start_run)
+                                   settings_from_run, start_run)
     from symgait.progress import BarProgress, LogProgress
     from symgait.runs import RUNS_ROOT, RunError, latest_run
 
@@ -305,8 +305,9 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                                             jump_weight=jump_weight, seed_gait=seed_gait, aggregate=aggregate,
                                             scaled_inputs=scaled_inputs, variation=_variation_weights(variation),
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
-                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall,
-                                            from_run=from_run)
+                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall)
+            if from_run is not None:
+                settings = settings_from_run(settings, from_run)
             if run_dir is None:
                 import datetime as dt
 

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from symgait.evolution import (EvaluatorOptions, SettingsError, load_run, resume_run, settings_from_preset,
-                               start_run)
+                               settings_from_run, start_run)
 from symgait.runs import RunError
 
 SERIAL = EvaluatorOptions(workers=0)
@@ -28,7 +28,7 @@ def _ranked_keys(state):
 
 def test_a_feedback_stage_starts_from_the_sources_hall_of_fame_and_population(open_loop_run, tmp_path):
     source = load_run(open_loop_run)
-    settings = settings_from_preset("quick", generations=1, feedback=True, from_run=open_loop_run, **TINY)
+    settings = settings_from_run(settings_from_preset("quick", generations=1, feedback=True, **TINY), open_loop_run)
     record = settings.from_run
     assert (record.source, record.generation, record.episodes) == ("open", 2, source.engine.cost)
     carried = [g.key for g in record.parsed(settings.gp)]
@@ -44,10 +44,12 @@ def test_a_feedback_stage_starts_from_the_sources_hall_of_fame_and_population(op
 def test_a_stage_resumes_without_its_source_and_is_the_uninterrupted_run(open_loop_run, tmp_path):
     source = tmp_path / "open"
     shutil.copytree(open_loop_run, source)
-    whole = start_run(settings_from_preset("quick", generations=2, feedback=True, from_run=source, **TINY),
-                      tmp_path / "whole", options=SERIAL)
-    start_run(settings_from_preset("quick", generations=1, feedback=True, from_run=source, **TINY),
-              tmp_path / "part", options=SERIAL)
+
+    def stage(generations):
+        return settings_from_run(settings_from_preset("quick", generations=generations, feedback=True, **TINY), source)
+
+    whole = start_run(stage(2), tmp_path / "whole", options=SERIAL)
+    start_run(stage(1), tmp_path / "part", options=SERIAL)
     shutil.rmtree(source)  # run.json holds the genomes: the source is not read again
     part = resume_run(tmp_path / "part", options=SERIAL, generations=2)
     assert part.engine.hall_of_fame.to_list() == whole.engine.hall_of_fame.to_list()
@@ -56,19 +58,19 @@ def test_a_stage_resumes_without_its_source_and_is_the_uninterrupted_run(open_lo
 
 def test_a_source_whose_formulas_mean_something_else_is_refused_with_the_fix(open_loop_run, tmp_path):
     with pytest.raises(SettingsError, match="stride_duration 1.543, this run has 1.2"):
-        settings_from_preset("quick", feedback=True, stride_duration=1.2, from_run=open_loop_run, **TINY)
+        settings_from_run(settings_from_preset("quick", feedback=True, stride_duration=1.2, **TINY), open_loop_run)
     with pytest.raises(SettingsError, match="does not exist"):
-        settings_from_preset("quick", feedback=True, from_run=tmp_path / "nothing", **TINY)
+        settings_from_run(settings_from_preset("quick", feedback=True, **TINY), tmp_path / "nothing")
     feedback_run = tmp_path / "fb"
     start_run(settings_from_preset("quick", generations=1, feedback=True, **TINY), feedback_run, options=SERIAL)
     with pytest.raises(SettingsError, match="sensory leaves; add --feedback"):
-        settings_from_preset("quick", from_run=feedback_run, **TINY)
+        settings_from_run(settings_from_preset("quick", **TINY), feedback_run)
 
 
 def test_carried_genomes_are_parsed_against_the_operator_table(open_loop_run, tmp_path):
     run = tmp_path / "stage"
-    start_run(settings_from_preset("quick", generations=1, feedback=True, from_run=open_loop_run, **TINY), run,
-              options=SERIAL)
+    settings = settings_from_run(settings_from_preset("quick", generations=1, feedback=True, **TINY), open_loop_run)
+    start_run(settings, run, options=SERIAL)
     meta = json.loads((run / "run.json").read_text())
     meta["settings"]["from_run"]["genomes"][0]["formulas"]["knee"] = ["__import__", "os"]
     (run / "run.json").write_text(json.dumps(meta))

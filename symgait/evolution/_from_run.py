@@ -17,7 +17,7 @@ from pathlib import Path
 
 from symgait.serialize import FormatError
 
-__all__ = ["FromRun", "from_run"]
+__all__ = ["FromRun", "carried_genomes"]
 
 
 @dataclass(frozen=True)
@@ -76,44 +76,35 @@ def _plain(value):
     return dict(value) if hasattr(value, "items") else value
 
 
-def from_run(source_dir: Path, settings) -> FromRun:
-    """The genomes a new run with ``settings`` starts from: the hall of fame of the finished run in
-    ``source_dir``, fittest first, then its last population, at most a population's worth.
+def carried_genomes(source_settings, source_engine, settings, *, source_name: str) -> FromRun:
+    """The genomes a new run with ``settings`` starts from: the hall of fame of the finished run
+    (``source_settings``, ``source_engine``), fittest first, then its last population, at most a
+    population's worth.
 
-    SettingsError (the fix in its message) if the source's formulas would mean something else in the
-    new run, or read sensors the new run does not have.
+    ValueError (the fix in its message) if the source's formulas would mean something else in the new
+    run, or read sensors the new run does not have.
     """
-    from ._runner import load_run
-    from ._settings import SettingsError
-
-    from symgait.runs import RunError
-
-    try:
-        source = load_run(Path(source_dir))
-    except RunError as exc:
-        raise SettingsError(f"--from-run: {exc}") from None
-    old, new = source.settings.task, settings.task
+    old, new = source_settings.task, settings.task
     for name in _MEANING:
         was, now = _plain(getattr(old, name)), _plain(getattr(new, name))
         if was != now:
-            raise SettingsError(f"--from-run: {source_dir} was evolved with {name} {was!r}, this run has "
-                                f"{now!r}; start it with the source's {name}")
+            raise ValueError(f"{source_name} was evolved with {name} {was!r}, this run has {now!r}; start it "
+                             f"with the source's {name}")
     if old.sim_model != new.sim_model:
-        raise SettingsError(f"--from-run: {source_dir} was scored by the {old.sim_model} model, this run by "
-                            f"{new.sim_model}; evolve a new source run")
-    if source.settings.feedback and not settings.feedback:
-        raise SettingsError(f"--from-run: {source_dir} evolved with sensory leaves; add --feedback")
-    if source.settings.gp.primitives.grammar != settings.gp.primitives.grammar:
-        raise SettingsError(f"--from-run: {source_dir} used the {source.settings.gp.primitives.grammar} grammar, "
-                            f"this run {settings.gp.primitives.grammar}; give the same --grammar")
-    engine = source.engine
-    ranked = sorted(engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))
+        raise ValueError(f"{source_name} was scored by the {old.sim_model} model, this run by {new.sim_model}; "
+                         "evolve a new source run")
+    if source_settings.feedback and not settings.feedback:
+        raise ValueError(f"{source_name} evolved with sensory leaves; add --feedback")
+    if source_settings.gp.primitives.grammar != settings.gp.primitives.grammar:
+        raise ValueError(f"{source_name} used the {source_settings.gp.primitives.grammar} grammar, this run "
+                         f"{settings.gp.primitives.grammar}; give the same --grammar")
+    ranked = sorted(source_engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))
     genomes, seen = [], set()
-    for genome in [e.genome for e in ranked] + list(engine.population):
+    for genome in [e.genome for e in ranked] + list(source_engine.population):
         if genome.key not in seen and len(genomes) < settings.gp.population_size:
             seen.add(genome.key)
             genomes.append(genome.to_dict())
     if not genomes:
-        raise SettingsError(f"--from-run: {source_dir} has no genomes yet; let it finish a generation")
-    return FromRun(source=Path(source_dir).name, generation=engine.generation, episodes=float(engine.cost),
-                   genomes=tuple(genomes))
+        raise ValueError(f"{source_name} has no genomes yet; let it finish a generation")
+    return FromRun(source=Path(source_name).name, generation=source_engine.generation,
+                   episodes=float(source_engine.cost), genomes=tuple(genomes))

@@ -36,10 +36,11 @@ from symgait.serialize import FormatError
 from symgait.walking import FITNESS_FORMULA, genome_from_gait
 
 from ._fitness import GaitFitness
+from ._from_run import carried_genomes
 from ._screening import ScreenedMap, score_metrics
 from ._settings import EvolveSettings, SettingsError
 
-__all__ = ["EvaluatorOptions", "Progress", "start_run", "resume_run", "load_run", "RunState",
+__all__ = ["EvaluatorOptions", "Progress", "start_run", "settings_from_run", "resume_run", "load_run", "RunState",
            "RetryingMap", "failure_score", "library_versions", "check_versions", "RunVersionWarning",
            "VERSIONED_LIBRARIES"]
 
@@ -295,6 +296,17 @@ def _evolve(state: RunState, options: EvaluatorOptions, progress: Progress,
             evaluator.close()
     progress.finish()
     return state
+
+
+def settings_from_run(settings: EvolveSettings, source_dir: Path) -> EvolveSettings:
+    """``settings`` started from the hall of fame and last population of the finished run in
+    ``source_dir`` (a second stage, ``symgait.evolution._from_run``); SettingsError says the fix."""
+    try:
+        source = load_run(Path(source_dir))
+        carried = carried_genomes(source.settings, source.engine, settings, source_name=str(source_dir))
+    except (RunError, ValueError) as exc:
+        raise SettingsError(f"--from-run: {exc}") from None
+    return replace(settings, from_run=carried)
 
 
 def start_run(settings: EvolveSettings, run_dir: Path, *, options: EvaluatorOptions = EvaluatorOptions(),

@@ -178,8 +178,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          grammar: str = "motion", round_offspring: bool = False,
                          budget: float | None = None, screen: float | None = None,
                          tune: bool | TuningConfig = False, episodes: int | None = None,
-                         early_stop: bool = True, skip_after_fall: bool | None = None,
-                         from_run=None) -> EvolveSettings:
+                         early_stop: bool = True, skip_after_fall: bool | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
@@ -201,8 +200,6 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     skip_after_fall: with K > 1, run no more of a condition's worlds after a fall there, scoring each as
         the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick without feedback, off
         otherwise).
-    from_run: a finished run's directory whose hall of fame and last population start this run
-        (``symgait.evolution._from_run``), e.g. a feedback stage after an open-loop run; None: random trees.
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -287,10 +284,6 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                                   budget=None if budget is None else float(budget),
                                   screen=None if screen is None else ScreenConfig(duration=float(screen)),
                                   tuning=tuning)
-        if from_run is not None:
-            from ._from_run import from_run as genomes_of_run
-
-            settings = replace(settings, from_run=genomes_of_run(from_run, settings))
         return settings
     except SettingsError:
         raise
