@@ -39,6 +39,10 @@ def test_a_feedback_stage_starts_from_the_sources_hall_of_fame_and_population(op
     assert _ranked_keys(source)[0] in stage.engine.cache
     assert stage.engine.history[0].evaluations <= len(carried)  # no random trees were needed
     assert load_run(tmp_path / "stage").settings == settings
+    from symgait.evolution import results_markdown, results_table
+
+    text = results_markdown(results_table(stage, timeout=0.5), stage)
+    assert "Started from 4 genomes of run open (its hall of fame, then its last population) after its 2 generations" in text
 
 
 def test_a_stage_resumes_without_its_source_and_is_the_uninterrupted_run(open_loop_run, tmp_path):

@@ -102,6 +102,14 @@ def _versions_text(versions: dict | None) -> str:
     return "Made with " + ", ".join(f"{name} {version}" for name, version in versions.items()) + ".\n\n"
 
 
+def _source_text(source) -> str:
+    """Where a second stage's initial genomes came from (nothing for a run from random trees)."""
+    if source is None:
+        return ""
+    return (f"Started from {len(source.genomes)} genomes of run {source.source} (its hall of fame, then its last "
+            f"population) after its {source.generation} generations and {source.episodes:g} episodes.\n\n")
+
+
 def model_text(task) -> str:
     """Which simulation model scored the run, and over how many randomised episodes."""
     episodes = (f"{task.episodes} randomised episodes per condition (worlds from seed {task.world_seed})"
@@ -117,6 +125,7 @@ def results_markdown(table: pd.DataFrame, state: RunState) -> str:
             f"{'on' if s.feedback else 'off'}, task {s.task.name} ({s.task.duration:g} s episodes, "
             f"stride duration {s.task.stride_duration:g} s).\n\n"
             f"{model_text(s.task)}\n\n"
+            f"{_source_text(s.from_run)}"
             f"{_versions_text(state.versions)}"
             f"{_conditions_text(s.task)}"
             "Hall of fame (Pareto front of fitness against complexity), fittest first. "
