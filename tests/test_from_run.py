@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from symgait.evolution import (EvaluatorOptions, SettingsError, load_run, resume_run, settings_from_preset,
-                               settings_from_run, start_run)
+from symgait.evolution import (EvaluatorOptions, SettingsError, load_run, ranked_entries, resume_run,
+                               settings_from_preset, settings_from_run, start_run)
 from symgait.runs import RunError
 
 SERIAL = EvaluatorOptions(workers=0)
@@ -23,7 +23,7 @@ def open_loop_run(tmp_path_factory):
 
 
 def _ranked_keys(state):
-    return [e.genome.key for e in sorted(state.engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))]
+    return [e.genome.key for e in ranked_entries(state)]
 
 
 def test_a_feedback_stage_starts_from_the_sources_hall_of_fame_and_population(open_loop_run, tmp_path):

@@ -1,6 +1,6 @@
 """Starting a run from another run's genomes: a second stage of one evolution.
 
-An open-loop run finds the rhythm; a feedback run started from its genomes adds reflexes to gaits
+An open-loop run finds the rhythm; a feedback run started from its genomes can add reflexes to gaits
 that already walk, instead of searching rhythm and reflexes at once from random trees. The whole
 pipeline still starts from random trees, so it still uses no hand-made gait; its cost is both runs'.
 
@@ -98,9 +98,8 @@ def carried_genomes(source_settings, source_engine, settings, *, source_name: st
     if source_settings.gp.primitives.grammar != settings.gp.primitives.grammar:
         raise ValueError(f"{source_name} used the {source_settings.gp.primitives.grammar} grammar, this run "
                          f"{settings.gp.primitives.grammar}; give the same --grammar")
-    ranked = sorted(source_engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))
     genomes, seen = [], set()
-    for genome in [e.genome for e in ranked] + list(source_engine.population):
+    for genome in [e.genome for e in source_engine.hall_of_fame.ranked()] + list(source_engine.population):
         if genome.key not in seen and len(genomes) < settings.gp.population_size:
             seen.add(genome.key)
             genomes.append(genome.to_dict())

@@ -35,7 +35,7 @@ def sensors_read(genome) -> str:
 
 def ranked_entries(state: RunState) -> list:
     """Hall-of-fame entries, fittest first (ties: simpler first)."""
-    return sorted(state.engine.hall_of_fame, key=lambda e: (-e.fitness, e.complexity))
+    return state.engine.hall_of_fame.ranked()
 
 
 def _simplify(expr, timeout: float) -> sympy.Expr:

@@ -279,12 +279,11 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                                    or not (math.isfinite(screen) and screen > 0)):
             raise SettingsError(f"--screen must be a positive number of seconds, got {screen!r}")
         tuning = (TuningConfig() if tune is True else tune) or None
-        settings = EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
-                                  seed_with_baseline=seed_with_baseline, timeout=timeout, seed_gait=seed_gait,
-                                  budget=None if budget is None else float(budget),
-                                  screen=None if screen is None else ScreenConfig(duration=float(screen)),
-                                  tuning=tuning)
-        return settings
+        return EvolveSettings(preset=preset, task=task, gp=gp, generations=generations or gens, seed=seed,
+                              seed_with_baseline=seed_with_baseline, timeout=timeout, seed_gait=seed_gait,
+                              budget=None if budget is None else float(budget),
+                              screen=None if screen is None else ScreenConfig(duration=float(screen)),
+                              tuning=tuning)
     except SettingsError:
         raise
     except ValueError as exc:

@@ -47,6 +47,10 @@ class HallOfFame:
         """The fittest entry (ties: the simplest), or None while empty."""
         return self.entries[-1] if self.entries else None
 
+    def ranked(self) -> list[HallOfFameEntry]:
+        """The entries fittest first (ties: the simplest first), as the results table ranks them."""
+        return sorted(self.entries, key=lambda e: (-e.fitness, e.complexity))
+
     def offer(self, entry: HallOfFameEntry) -> bool:
         """Insert ``entry`` if no entry weakly dominates it; drop the entries it dominates."""
         if not math.isfinite(entry.fitness) or entry.metrics.get("fidelity") == "screen":
