@@ -64,8 +64,11 @@ def cli():
 @click.option("--world", "world_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A JSON object of world settings (symgait.sim.WorldConfig fields: friction, latency, "
                    "mx28, sensors, randomization, ...), e.g. {\"sensors\": {\"gyro_noise\": 0.02}}.")
+@click.option("--fix-input", "fixed_inputs", multiple=True, metavar="INPUT=VALUE",
+              help="Hold a feedback input at a constant instead of its sensor, e.g. pitch=0 (repeatable; "
+                   "formulas only): what the gait does without that pathway.")
 def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_json, episodes, seed, nominal,
-             sim_model, world_file):
+             sim_model, world_file, fixed_inputs):
     """Run one controller in the DART simulation and print its gait metrics."""
     from symgait.resolve import ResolveError, resolve_controller
     from symgait.report import metrics_dict, metrics_table
@@ -77,8 +80,9 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
         raise CLIError(f"--episodes must be at least 1, got {episodes}")
     if seed < 0:
         raise CLIError(f"--seed must be a non-negative integer, got {seed}")
+    fixed = _name_values(fixed_inputs, option="--fix-input", form="INPUT=VALUE", example="pitch=0")
     try:
-        controller, label = resolve_controller(controller_name, rank=rank)
+        controller, label = resolve_controller(controller_name, rank=rank, fixed_inputs=fixed)
     except ResolveError as exc:
         raise CLIError(str(exc)) from None
     if out_dir is None:
@@ -98,24 +102,25 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
         from symgait.plots import plot_functional
 
         written.append(plot_functional({label: result}, out_dir / "functional.png"))
+    extra = {"fixed_inputs": fixed} if fixed else {}
     if episodes > 1:
-        _simulate_rate_output(rate, label, world, written, as_json)
+        _simulate_rate_output(rate, label, world, written, as_json, extra)
         return
     if as_json:
-        _echo_json(metrics_dict(result))
+        _echo_json({**metrics_dict(result), **extra})
     else:
         click.echo(metrics_table(result, title=f"{label} on {_world_label(world)}"))
         for path in written:
             click.echo(f"wrote {path}")
 
 
-def _simulate_rate_output(rate, label, world, written, as_json) -> None:
+def _simulate_rate_output(rate, label, world, written, as_json, extra) -> None:
     from symgait.report import metrics_dict
 
     summary = rate.summary()
     per_episode = [metrics_dict(r) for r in rate.results]
     if as_json:
-        _echo_json({**summary, "model": world.model_version, "per_episode": per_episode})
+        _echo_json({**summary, "model": world.model_version, **extra, "per_episode": per_episode})
         return
     lo, hi = summary["success_interval"]
     click.echo(f"{label} on {_world_label(world)} ({world.model_version}), {rate.n} randomised episodes:")
@@ -192,19 +197,19 @@ def _world_label(world) -> str:
 
 
 # ----------------------------------------------------------------------------- evolve
-def _variation_weights(pairs) -> dict | None:
-    """--variation NAME=WEIGHT options as a dict; the operator names are checked by the settings."""
-    weights = {}
+def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
+    """Repeated NAME=NUMBER options as a dict; the names are checked where they are used."""
+    values = {}
     for pair in pairs:
-        name, sep, value = pair.partition("=")
+        name, sep, text = pair.partition("=")
         try:
-            weight = float(value)
+            value = float(text)
         except ValueError:
-            weight = None
-        if not sep or not name or weight is None:
-            raise CLIError(f"--variation takes NAME=WEIGHT, e.g. insertion=0.1, got {pair!r}")
-        weights[name.strip()] = weight
-    return weights or None
+            value = None
+        if not sep or not name or value is None:
+            raise CLIError(f"{option} takes {form}, e.g. {example}, got {pair!r}")
+        values[name.strip()] = value
+    return values or None
 
 
 @cli.command()
@@ -298,12 +303,14 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
             state = resume_run(target, options=options, progress=progress, generations=generations,
                                budget=budget)
         else:
+            variation_weights = _name_values(variation, option="--variation", form="NAME=WEIGHT",
+                                             example="insertion=0.1")
             settings = settings_from_preset(preset, population=population, generations=generations, seed=seed,
                                             feedback=feedback, slope=slope, stride_duration=stride_duration,
                                             duration=duration, seed_with_baseline=seed_baseline,
                                             fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
                                             jump_weight=jump_weight, seed_gait=seed_gait, aggregate=aggregate,
-                                            scaled_inputs=scaled_inputs, variation=_variation_weights(variation),
+                                            scaled_inputs=scaled_inputs, variation=variation_weights,
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
                                             early_stop=early_stop is not False, skip_after_fall=skip_after_fall)
             if from_run is not None:

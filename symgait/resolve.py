@@ -61,9 +61,14 @@ def resolve_gait(name: str, *, rank: int = 1):
                        "exported controller (.py or .c)")
 
 
-def resolve_controller(name: str, *, rank: int = 1):
-    """A controller object (reset/step) and a label for a name; exported .py/.c files load as code."""
+def resolve_controller(name: str, *, rank: int = 1, fixed_inputs: dict[str, float] | None = None):
+    """A controller object (reset/step) and a label for a name; exported .py/.c files load as code.
+
+    fixed_inputs: feedback input -> constant it reads instead of its sensor (formulas only)."""
     path = Path(name)
+    if path.suffix in (".py", ".c") and fixed_inputs:
+        raise ResolveError(f"inputs can be fixed only in formulas, not in exported code ({path.name}): "
+                           "name the run, 'best' or a gait or genome .json instead")
     if path.suffix in (".py", ".c"):
         if not path.is_file():
             raise ResolveError(f"controller file {path} does not exist")
@@ -76,4 +81,10 @@ def resolve_controller(name: str, *, rank: int = 1):
     from symgait.walking import FormulaController
 
     spec, label = resolve_gait(name, rank=rank)
+    if fixed_inputs:
+        try:
+            spec = spec.with_inputs_fixed(fixed_inputs)
+        except ValueError as exc:
+            raise ResolveError(str(exc)) from None
+        label += " with " + ", ".join(f"{k}={v:g}" for k, v in fixed_inputs.items())
     return FormulaController(spec), label

@@ -45,6 +45,10 @@ def test_simulate_writes_csv_and_plot(tmp_path):
     (["export", "--lang", "fortran", "baseline"], "--lang"),
     (["export", "--lang", "c", "/no/such/run"], "unknown controller"),
     (["nosuchcommand"], "No such command"),
+    (["simulate", "--controller", "cpg-short-fb", "--fix-input", "pitch"], "--fix-input takes INPUT=VALUE"),
+    (["simulate", "--controller", "cpg-short-fb", "--fix-input", "heading=0"], "unknown feedback input(s) heading"),
+    (["simulate", "--controller", "cpg-short-fb", "--fix-input", "pitch=nan"], "needs a finite value: pitch"),
+    (["simulate", "--controller", "gait.py", "--fix-input", "pitch=0"], "only in formulas, not in exported code"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(args, message):
     proc = symgait(*args)
@@ -96,6 +100,30 @@ def test_simulate_runs_an_exported_controller_like_the_formula(lang, suffix, tmp
     formula = symgait("simulate", "--controller", "baseline", "--duration", "2", "--json", "--out", tmp_path / "b")
     assert exported.returncode == 0, exported.stderr
     assert json.loads(exported.stdout) == json.loads(formula.stdout)
+
+
+def test_a_fixed_input_is_the_gait_with_that_sensor_replaced_by_the_constant(tmp_path):
+    from symgait.serialize import gait_to_dict
+    from symgait.walking import INPUT_SYMBOLS, hand_tuned_spec
+
+    spec = hand_tuned_spec("cpg-short-fb")
+    fixed = spec.with_inputs_fixed({"pitch": 0.05})
+    assert spec.uses_feedback and not fixed.uses_feedback
+    pitch = next(s for s in INPUT_SYMBOLS if s.name == "pitch")
+    assert fixed.formula("hip_pitch") == spec.formula("hip_pitch").subs(pitch, 0.05)
+    assert fixed.formula("knee") == spec.formula("knee")
+    by_hand = tmp_path / "by_hand.json"
+    by_hand.write_text(json.dumps(gait_to_dict(spec.with_inputs_fixed({"pitch": 0.05}))))
+
+    def run(*args):
+        proc = symgait("simulate", "--duration", "3", "--json", "--out", tmp_path / "out", *args)
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout)
+
+    ablated = run("--controller", "cpg-short-fb", "--fix-input", "pitch=0.05")
+    assert ablated.pop("fixed_inputs") == {"pitch": 0.05}
+    assert ablated == run("--controller", by_hand)
+    assert ablated != run("--controller", "cpg-short-fb")
 
 
 def test_hand_tuned_gaits_resolve_by_name():

@@ -26,7 +26,7 @@ Semantics, identical in the lambdified controller below and in the generated Pyt
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Mapping
 
@@ -119,6 +119,19 @@ class GaitSpec:
     def uses_feedback(self) -> bool:
         feedback = set(INPUT_SYMBOLS[1:])
         return any(self.formula(d).free_symbols & feedback for d in LEG_DOFS)
+
+    def with_inputs_fixed(self, values: Mapping[str, float]) -> "GaitSpec":
+        """This gait with feedback inputs held at constants (each leg reads the value in its own view):
+        an ablation that shows what a sensory pathway does."""
+        symbols = {s.name: s for s in INPUT_SYMBOLS[1:]}
+        unknown = sorted(set(values) - set(symbols))
+        if unknown:
+            raise ValueError(f"unknown feedback input(s) {', '.join(unknown)}; inputs are {', '.join(symbols)}")
+        bad = [name for name, v in values.items() if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"a fixed input needs a finite value: {', '.join(bad)}")
+        subs = {symbols[name]: sympy.Float(v) for name, v in values.items()}
+        return replace(self, formulas={d: self.formula(d).xreplace(subs) for d in self.formulas})
 
     def leg_slots(self) -> list[tuple[str, str, int, float]]:
         """(dof, side, target index, model sign * mirror factor) for the 12 leg joints."""
