@@ -651,6 +651,7 @@ def bench_search_cmd(seeds, budget, duration, episodes, validation, validation_e
                f"--validation-seed {validation_seed} --population {population}"
                + ("" if screen is None else f" --screen {screen:g}")
                + f" --methods {','.join(config.methods)} --starts {','.join(config.starts)}"
+               + ("" if workers is None else f" --workers {workers}")
                + ("" if out_dir is None else f" --out {out_dir}"))
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)

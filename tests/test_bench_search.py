@@ -153,4 +153,5 @@ def test_json_output(tmp_path, capsys):
     assert data["config"]["validation_seed"] == 1000 and len(data["validation_worlds"]) == 2
     readme = (tmp_path / "README.md").read_text()
     assert "--budget 2" in readme and "--episodes 1" in readme and "--validation-episodes 2" in readme
+    assert f"--workers 0 --out {tmp_path}" in readme
     assert json.loads((tmp_path / "search.json").read_text())["runs"][0]["trace"]
