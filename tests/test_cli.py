@@ -113,7 +113,7 @@ def test_a_fixed_input_is_the_gait_with_that_sensor_replaced_by_the_constant(tmp
     assert fixed.formula("hip_pitch") == spec.formula("hip_pitch").subs(pitch, 0.05)
     assert fixed.formula("knee") == spec.formula("knee")
     by_hand = tmp_path / "by_hand.json"
-    by_hand.write_text(json.dumps(gait_to_dict(spec.with_inputs_fixed({"pitch": 0.05}))))
+    by_hand.write_text(json.dumps(gait_to_dict(fixed)))
 
     def run(*args):
         proc = symgait("simulate", "--duration", "3", "--json", "--out", tmp_path / "out", *args)

@@ -12,13 +12,11 @@ import sys
 import pandas as pd
 from symgait.evolution import load_run, ranked_entries
 from symgait.evolution._results import sensors_read
-# The sensor column each input reads for the left leg (symgait.walking.FEEDBACK_SOURCES).
-COLUMN = {"roll": "roll", "pitch": "pitch", "droll": "gyro_x", "dpitch": "gyro_y", "load": "load_l",
-          "load_other": "load_r", "cop_x": "cop_x", "cop_y": "cop_y"}
+from symgait.walking import FEEDBACK_SOURCES  # input -> (left leg's sensor column, right leg's, sign)
 series = pd.read_csv(sys.argv[2])
 series = series[series.t > 3]
 used = sensors_read(ranked_entries(load_run(sys.argv[1]))[0].genome)
-print(" ".join(f"--fix-input {u}={series[COLUMN[u]].mean():.4f}" for u in used.split(",") if u != "-"))
+print(" ".join(f"--fix-input {u}={series[FEEDBACK_SOURCES[u][0]].mean():.4f}" for u in used.split(",") if u != "-"))
 PY
 )
   with=$(symgait simulate --controller "$run" --episodes 10 --duration 30 --seed 100 --json --out "$tmp/a")
