@@ -196,6 +196,65 @@ def _world_label(world) -> str:
     return "flat ground" if world.slope_deg == 0 else f"a {world.slope_deg:+g} degree slope"
 
 
+# ----------------------------------------------------------------------------- ablate
+@cli.command()
+@click.argument("controller_name", metavar="CONTROLLER", default="best")
+@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
+@click.option("--course", default=None, help="A named course instead of a slope.")
+@click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
+@click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Randomised episodes per row, the same worlds for every row.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed the episodes' worlds are drawn from.")
+@click.option("--fix-input", "fixed_inputs", multiple=True, metavar="INPUT=VALUE",
+              help="Hold this input at VALUE instead of its mean over the first world (repeatable).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed_inputs, as_json):
+    """Which sensors a gait needs: it walks again with each feedback input held at its mean, then all.
+
+    CONTROLLER is a gait with feedback: a run directory, 'best', a gait or genome .json, or cpg-short-fb."""
+    from symgait.resolve import ResolveError, resolve_gait
+    from symgait.walking import ablate as run_ablation, inputs_read
+
+    world = _world_config(slope=slope, course=course)
+    _check_duration(duration)
+    values = _name_values(fixed_inputs, option="--fix-input", form="INPUT=VALUE", example="pitch=0")
+    try:
+        spec, label = resolve_gait(controller_name, rank=rank)
+    except ResolveError as exc:
+        raise CLIError(str(exc)) from None
+    if not inputs_read(spec):
+        raise CLIError(f"{label} reads no feedback input: an open-loop gait has no sensor to hold")
+    try:
+        result = run_ablation(spec, world, duration, episodes=episodes, seed=seed, values=values)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    again = (f"symgait simulate --controller {controller_name}" + (f" --rank {rank}" if rank != 1 else "")
+             + f" --episodes {episodes} "
+             f"--duration {duration:g} --seed {seed}" + (f" --slope {slope:g}" if slope else "")
+             + (f" --course {course}" if course else ""))
+    if as_json:
+        _echo_json({"controller": label, "model": world.model_version, "world": _world_label(world),
+                    "duration": duration, "seed": seed, "held": result.held, "needs_sensors": result.needs_sensors,
+                    "rows": result.rows(), "simulate": again})
+        return
+    click.echo(f"{label} on {_world_label(world)} ({world.model_version}), {episodes} randomised episodes "
+               f"of {duration:g} s from seed {seed} per row:")
+    click.echo(f"  {'held':<34} {'walked':>7}  {'95 % interval':>13}  {'falls':>5}  mean velocity")
+    for row in result.rows():
+        held = ", ".join(f"{n}={v:g}" for n, v in row["held"].items()) or row["label"]
+        lo, hi = row["success_interval"]
+        velocity = row["mean_velocity"]
+        click.echo(f"  {held:<34} {row['walked']:>3}/{row['episodes']:<3}  {lo:>6.2f}-{hi:<6.2f}  {row['falls']:>5}  "
+                   + ("-" if velocity is None else f"{velocity:.4f} m/s"))
+    verdict = ("needs its sensors: it walks with them and not with every input held" if result.needs_sensors else
+               "does not need its sensors" if result.rates["with sensors"].walks else
+               "does not walk with its sensors, so the ablation says nothing of them")
+    click.echo(f"{label} {verdict}.")
+    click.echo(f"all inputs held, again: {again} {result.fix_input_options()}")
+
+
 # ----------------------------------------------------------------------------- evolve
 def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
     """Repeated NAME=NUMBER options as a dict; the names are checked where they are used."""
