@@ -293,7 +293,9 @@ def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
                    "as the fall (default: on in the quick preset without --feedback, off otherwise).")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--feedback/--no-feedback", default=None, help="Allow sensory leaves (default: the preset's).")
-@click.option("--slope", type=float, default=None, help="Evolve on this slope (degrees) instead of the preset's ground.")
+@click.option("--slope", type=float, multiple=True, metavar="DEG",
+              help="Evolve on this slope (degrees) instead of the preset's ground; repeated, on each "
+                   "slope given (one condition each, scored by --aggregate).")
 @click.option("--stride-duration", type=float, default=None, help="Fixed stride duration T (s).")
 @click.option("--duration", type=float, default=None, help="Simulated seconds per episode.")
 @click.option("--fall-penalty", type=float, default=None, help="Metres a fall costs (default 1).")
@@ -346,7 +348,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
     try:
         if resume:
             # --generations and --budget may extend the run; every other setting is the saved one
-            given = {"--population": population, "--slope": slope, "--screen": screen, "--tune": tune or None,
+            given = {"--population": population, "--slope": slope or None, "--screen": screen, "--tune": tune or None,
                      "--episodes": episodes,
                      "--early-stop/--no-early-stop": early_stop,
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
@@ -365,7 +367,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
             variation_weights = _name_values(variation, option="--variation", form="NAME=WEIGHT",
                                              example="insertion=0.1")
             settings = settings_from_preset(preset, population=population, generations=generations, seed=seed,
-                                            feedback=feedback, slope=slope, stride_duration=stride_duration,
+                                            feedback=feedback, slopes=tuple(slope) or None, stride_duration=stride_duration,
                                             duration=duration, seed_with_baseline=seed_baseline,
                                             fall_penalty=fall_penalty, early_fall_penalty=early_fall_penalty,
                                             jump_weight=jump_weight, seed_gait=seed_gait, aggregate=aggregate,

@@ -132,12 +132,24 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tiny_run, tmp_path, runs
     (["--seed-gait", "nope"], "--seed-gait must be one of baseline, cpg-short"),
     (["--seed-gait", "cpg-short-fb", "--no-feedback"], "uses sensory feedback"),
     (["--aggregate", "max"], "--aggregate must be one of mean, min"),
+    (["--slope", "31"], "--slope must be within +/-30 degrees, got 31"),
+    (["--slope", "2", "--slope", "-2", "--slope", "2"], "--slope was given the same slope twice (2, -2, 2)"),
+    (["--resume", "--slope", "2"], "drop --slope"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message, runs_env):
     proc = symgait("evolve", *args, env=runs_env, check=False)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0]
+
+
+def test_each_slope_given_is_a_condition_of_the_run(tmp_path, runs_env):
+    run = tmp_path / "slopes"
+    symgait("evolve", "--population", "2", "--generations", "1", "--duration", "1", "--episodes", "1", "--workers", "0",
+            "--slope", "-3", "--slope", "3", "--run-dir", run, "--quiet", env=runs_env)
+    task = json.loads((run / "run.json").read_text())["settings"]["task"]
+    assert task["slopes"] == [-3.0, 3.0] and task["course"] is None
+    assert settings_from_preset("quick", slope=2.0).task.slopes == (2.0,)
 
 
 def test_a_foreign_run_directory_is_left_untouched(tmp_path, runs_env):

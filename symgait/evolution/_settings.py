@@ -242,6 +242,12 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
 
         overrides["input_scales"] = dict(FEEDBACK_SCALES)
     if slopes is not None:
+        for value in slopes:
+            if not (math.isfinite(value) and abs(value) <= 30):
+                raise SettingsError(f"--slope must be within +/-30 degrees, got {value}")
+        if len(set(slopes)) != len(slopes):  # a repeated slope is a slip; --episodes gives more worlds of one
+            raise SettingsError(f"--slope was given the same slope twice ({', '.join(f'{v:g}' for v in slopes)}): "
+                                "use --episodes for more worlds of one slope")
         overrides["slopes"] = tuple(float(x) for x in slopes)
         overrides["course"] = None
     if slope is not None:
