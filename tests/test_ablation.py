@@ -63,7 +63,8 @@ def test_each_row_is_the_gait_with_those_inputs_held():
     assert episodes({}) != episodes(result.held)  # holding them changes the episodes
     rows = result.rows()
     assert rows[-1]["held"] == result.held and rows[0]["held"] == {}
-    assert rows[2]["fix_input"] == f"--fix-input pitch={result.held['pitch']:g}"
+    assert rows[2]["fix_input"] == f"--fix-input pitch={result.held['pitch']!r}"
+    assert float(rows[1]["fix_input"].partition("=")[2]) == 0.01
 
 
 def _rate(walking: int, n: int = 10) -> EpisodeRate:

@@ -74,7 +74,7 @@ class Ablation:
     def fix_input_options(self, names=None) -> str:
         """The ``symgait simulate`` options that reproduce one row (default: all inputs held)."""
         names = self.held if names is None else names
-        return " ".join(f"--fix-input {n}={self.held[n]:g}" for n in names)
+        return " ".join(f"--fix-input {n}={self.held[n]!r}" for n in names)  # repr: typed, the same float
 
     def rows(self) -> list[dict]:
         """One dict per rate: its label, the inputs held (name -> value), the walking figures."""
