@@ -215,7 +215,7 @@ def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed
 
     CONTROLLER is a gait with feedback: a run directory, 'best', a gait or genome .json, or cpg-short-fb."""
     from symgait.resolve import ResolveError, resolve_gait
-    from symgait.walking import ablate as run_ablation, inputs_read
+    from symgait.walking import WITH_SENSORS, ablate as run_ablation
 
     world = _world_config(slope=slope, course=course)
     _check_duration(duration)
@@ -224,8 +224,6 @@ def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed
         spec, label = resolve_gait(controller_name, rank=rank)
     except ResolveError as exc:
         raise CLIError(str(exc)) from None
-    if not inputs_read(spec):
-        raise CLIError(f"{label} reads no feedback input: an open-loop gait has no sensor to hold")
     try:
         result = run_ablation(spec, world, duration, episodes=episodes, seed=seed, values=values)
     except ValueError as exc:
@@ -249,7 +247,7 @@ def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed
         click.echo(f"  {held:<34} {row['walked']:>3}/{row['episodes']:<3}  {lo:>6.2f}-{hi:<6.2f}  {row['falls']:>5}  "
                    + ("-" if velocity is None else f"{velocity:.4f} m/s"))
     verdict = ("needs its sensors: it walks with them and not with every input held" if result.needs_sensors else
-               "does not need its sensors" if result.rates["with sensors"].walks else
+               "does not need its sensors" if result.rates[WITH_SENSORS].walks else
                "does not walk with its sensors, so the ablation says nothing of them")
     click.echo(f"{label} {verdict}.")
     click.echo(f"all inputs held, again: {again} {result.fix_input_options()}")

@@ -13,7 +13,7 @@ import pytest
 
 from symgait.sim import WorldConfig
 from symgait.walking import (ALL_HELD, WITH_SENSORS, Ablation, EpisodeRate, FormulaController, INPUT_SYMBOLS,
-                             ablate, hand_tuned_spec, input_means, inputs_read, run_rate)
+                             ablate, hand_tuned_spec, input_means, run_rate)
 
 SYMBOL = {s.name: s for s in INPUT_SYMBOLS}
 
@@ -31,10 +31,11 @@ def two_input_gait():
     return replace(spec, formulas=formulas)
 
 
-def test_inputs_read_are_the_feedback_symbols_of_the_formulas():
-    assert inputs_read(hand_tuned_spec("cpg-short-fb")) == ("pitch",)
-    assert inputs_read(hand_tuned_spec("cpg-short")) == ()
-    assert inputs_read(two_input_gait()) == ("roll", "pitch")
+def test_feedback_inputs_are_the_feedback_symbols_of_the_formulas():
+    assert hand_tuned_spec("cpg-short-fb").feedback_inputs == ("pitch",)
+    assert hand_tuned_spec("cpg-short").feedback_inputs == ()
+    assert two_input_gait().feedback_inputs == ("roll", "pitch")
+    assert two_input_gait().uses_feedback and not hand_tuned_spec("cpg-short").uses_feedback
 
 
 def test_held_values_are_the_means_simulate_records(tmp_path):

@@ -241,6 +241,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         from symgait.walking import FEEDBACK_SCALES
 
         overrides["input_scales"] = dict(FEEDBACK_SCALES)
+    if slope is not None:  # one slope is a list of one
+        slopes = (slope,)
     if slopes is not None:
         for value in slopes:
             if not (math.isfinite(value) and abs(value) <= 30):
@@ -249,11 +251,6 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
             raise SettingsError(f"--slope was given the same slope twice ({', '.join(f'{v:g}' for v in slopes)}): "
                                 "use --episodes for more worlds of one slope")
         overrides["slopes"] = tuple(float(x) for x in slopes)
-        overrides["course"] = None
-    if slope is not None:
-        if not (math.isfinite(slope) and abs(slope) <= 30):
-            raise SettingsError(f"--slope must be within +/-30 degrees, got {slope}")
-        overrides["slopes"] = (float(slope),)
         overrides["course"] = None
     if seed_gait is not None:
         seed_with_baseline = True

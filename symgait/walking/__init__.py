@@ -14,7 +14,7 @@
 The simulation is imported only inside the functions that run episodes.
 """
 
-from symgait.walking._ablation import ALL_HELD, WITH_SENSORS, Ablation, ablate, input_means, inputs_read
+from symgait.walking._ablation import ALL_HELD, WITH_SENSORS, Ablation, ablate, input_means
 from symgait.walking._cpg import (BASELINE, HAND_TUNED, PITCH_FEEDBACK_GAIN, SHORT_STEP, VELOCITY_SERVO_BASELINE,
                                   VELOCITY_SERVO_SHORT_STEP, CPGParams, baseline_controller, baseline_spec,
                                   hand_tuned_spec, pitch_feedback_spec, short_step_spec, velocity_servo_spec)
@@ -39,5 +39,5 @@ __all__ = [
     "HAND_TUNED", "hand_tuned_spec", "velocity_servo_spec",
     "WALKING_VELOCITY", "WALKS_RATE", "walked", "wilson_interval", "EpisodeRate", "run_rate",
     "EarlyStop",
-    "Ablation", "ablate", "input_means", "inputs_read", "WITH_SENSORS", "ALL_HELD",
+    "Ablation", "ablate", "input_means", "WITH_SENSORS", "ALL_HELD",
 ]

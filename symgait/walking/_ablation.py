@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from symgait.walking._gait import INPUT_SYMBOLS, GaitSpec, FormulaController
+from symgait.walking._gait import FormulaController, GaitSpec
 from symgait.walking._inputs import FEEDBACK_SOURCES
 from symgait.walking._rates import WALKING_VELOCITY, EpisodeRate, run_rate
 
-__all__ = ["ALL_HELD", "WITH_SENSORS", "Ablation", "inputs_read", "input_means", "ablate"]
+__all__ = ["ALL_HELD", "WITH_SENSORS", "Ablation", "input_means", "ablate"]
 
 WITH_SENSORS = "with sensors"
 ALL_HELD = "all inputs held"
@@ -25,17 +25,11 @@ ALL_HELD = "all inputs held"
 HELD_DECIMALS = 4
 
 
-def inputs_read(spec: GaitSpec) -> tuple[str, ...]:
-    """The feedback inputs the gait's formulas read, in FEEDBACK_INPUTS order."""
-    used = set().union(*(spec.formula(d).free_symbols for d in spec.formulas)) if spec.formulas else set()
-    return tuple(s.name for s in INPUT_SYMBOLS[1:] if s in used)
-
-
 def input_means(spec: GaitSpec, config, duration: float, *, seed: int = 0, settle: float = 3.0) -> dict[str, float]:
     """Each input the gait reads, averaged over one recorded episode (the first world of ``seed``)
     after ``settle`` seconds (the stand and the ramp), in the left leg's view; each leg reads the
     held value in its own view (``GaitSpec.with_inputs_fixed``)."""
-    names = inputs_read(spec)
+    names = spec.feedback_inputs
     if not names:
         return {}
     rate = run_rate(FormulaController(spec), config, duration, episodes=1, seed=seed, record=True)
@@ -94,12 +88,15 @@ def ablate(spec: GaitSpec, config, duration: float, *, episodes: int, seed: int 
            values: dict[str, float] | None = None, min_velocity: float = WALKING_VELOCITY) -> Ablation:
     """Score ``spec`` on ``episodes`` randomised worlds of ``seed``: with its sensors, with each input
     it reads held alone, and with all held. values: input -> held constant, for some or all of the
-    inputs (the others: ``input_means`` over the first of those worlds); an unread input is refused."""
-    names = inputs_read(spec)
+    inputs (the others: ``input_means`` over the first of those worlds); an open-loop gait and an
+    unread input are refused (ValueError) before any episode."""
+    names = spec.feedback_inputs
+    if not names:
+        raise ValueError("the gait reads no feedback input: an open-loop gait has no sensor to hold")
     values = dict(values or {})
     unread = sorted(set(values) - set(names))
     if unread:
-        raise ValueError(f"the gait does not read {', '.join(unread)}; it reads {', '.join(names) or 'no input'}")
+        raise ValueError(f"the gait does not read {', '.join(unread)}; it reads {', '.join(names)}")
     means = input_means(spec, config, duration, seed=seed) if set(names) - set(values) else {}
     held = {n: float(values[n]) if n in values else means[n] for n in names}
 

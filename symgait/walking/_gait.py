@@ -116,9 +116,14 @@ class GaitSpec:
         return self.ramp_strides * self.stride_duration
 
     @property
+    def feedback_inputs(self) -> tuple[str, ...]:
+        """The feedback inputs the formulas read, in FEEDBACK_INPUTS order."""
+        used = set().union(*(self.formula(d).free_symbols for d in LEG_DOFS))
+        return tuple(s.name for s in INPUT_SYMBOLS[1:] if s in used)
+
+    @property
     def uses_feedback(self) -> bool:
-        feedback = set(INPUT_SYMBOLS[1:])
-        return any(self.formula(d).free_symbols & feedback for d in LEG_DOFS)
+        return bool(self.feedback_inputs)
 
     def with_inputs_fixed(self, values: Mapping[str, float]) -> "GaitSpec":
         """This gait with feedback inputs held at constants (each leg reads the value in its own view):
