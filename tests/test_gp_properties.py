@@ -7,7 +7,7 @@ from collections import Counter
 import numpy as np
 import pytest
 import sympy
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from symgait.gp import (GAIT_SLOTS, VARIATION_OPERATORS, Genome, GPConfig, Primitives, PrimitiveSet, Variation,
@@ -214,6 +214,7 @@ def _the_changed_slot(parent, child):
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), head=st.sampled_from(["add", "mul", "sub"]), params=cpg_slots,
        grammar=st.sampled_from(["motion", "none"]), feedback=st.booleans())
+@example(seed=655, head="add", params=[(-1.0000003141592653,) * 4 + (1,)] * 5, grammar="motion", feedback=True)
 def test_insertion_keeps_the_formula_and_adds_exactly_one_term_or_factor(seed, head, params, grammar, feedback):
     # Only ``head`` joins, and the new operand is one leaf of the construction (a primitive or a
     # sensory input in the grammar, the phase or an input untyped; no constants, which SymPy would
@@ -232,6 +233,9 @@ def test_insertion_keeps_the_formula_and_adds_exactly_one_term_or_factor(seed, h
     # The inserted operand t is one of the child's symbols or primitives.
     leaves_of_construction = {t for t in sympy.preorder_traversal(new)
                               if t.is_Symbol or (t.args and "phase" in operator_of(t).arg_types)}
+    # SymPy writes an odd primitive of a negatable argument as its negation, sin(phi - c) as
+    # -sin(c - phi), so the leaf inserted may show in the child only with its argument negated.
+    leaves_of_construction |= {t.func(*(-a for a in t.args)) for t in leaves_of_construction if len(t.args) == 1}
     internal, leaves = variation.points(old)
     explained = [(path, t) for path, kind in internal + leaves if kind == "value" for t in leaves_of_construction
                  for built in (op.build(subtree_at(old, path), t), op.build(t, subtree_at(old, path)))
