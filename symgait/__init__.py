@@ -7,3 +7,7 @@ engine, no physics), ``symgait.evaluation`` (evaluators), ``symgait.evolution`` 
 """
 
 __version__ = "0.1.0"
+
+from symgait.blas import pin_blas as _pin_blas
+
+_pin_blas()  # before anything loads numpy: see symgait.blas

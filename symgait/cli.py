@@ -125,7 +125,8 @@ def _simulate_rate_output(rate, label, world, written, as_json, extra) -> None:
     lo, hi = summary["success_interval"]
     click.echo(f"{label} on {_world_label(world)} ({world.model_version}), {rate.n} randomised episodes:")
     for m in per_episode:
-        fall = f"fell at {m['fall_time']:.2f} s" if m["fell"] else "no fall"
+        fall = (f"fell at {m['fall_time']:.2f} s" if m["fell"] else
+                f"no fall, but not counted: {m['invalid']}" if m["invalid"] else "no fall")
         click.echo(f"  seed {int(m['seed']):>10}  distance {m['distance']:+.3f} m  velocity {m['velocity']:+.4f} m/s  {fall}")
     click.echo(f"walked {rate.successes}/{rate.n}: success rate {rate.rate:.2f} (95 % interval {lo:.2f}-{hi:.2f}); "
                f"{'walks' if rate.walks else 'does not walk'} ({summary['criterion']})")

@@ -270,3 +270,22 @@ def test_study_says_where_it_writes(tmp_path):
         proc.wait()
         proc.stdout.close()
     assert first == f"results directory: {results.resolve()} (evolution runs in {results.resolve() / 'runs'})\n"
+
+
+def test_simulate_says_why_an_episode_without_a_fall_did_not_count(capsys):
+    # An episode can end valid-less without a fall (the robot left the world, the state blew up):
+    # its row must not read like a walk.
+    from dataclasses import replace
+
+    from symgait.cli import _simulate_rate_output
+    from symgait.sim import WorldConfig, run_episode
+    from symgait.sim.bench import StandingController
+    from symgait.walking import EpisodeRate
+
+    result = run_episode(StandingController(), WorldConfig(), 0.5, record=False, seed=3)
+    left = replace(result, invalid="robot left the world (torso at x=2.97, y=2.50, z=0.33 m)", velocity=0.1)
+    rate = EpisodeRate(results=(replace(result, velocity=0.1), left), seeds=(3, 4))
+    _simulate_rate_output(rate, "gait", WorldConfig(), [], False, {})
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  seed")]
+    assert rows[0].endswith("no fall") and "not counted: robot left the world" in rows[1]
+    assert rate.successes == 1

@@ -307,7 +307,10 @@ def _copy_with_versions(run: Path, to: Path, **versions) -> Path:
 def test_run_json_records_the_library_versions(tiny_run):
     run, _ = tiny_run
     meta = json.loads((run / "run.json").read_text())
-    assert meta["versions"] == {name: metadata.version(name) for name in ("symgait", "sympy", "dartpy", "numpy")}
+    from symgait.blas import blas_core
+
+    assert meta["versions"] == {**{name: metadata.version(name) for name in ("symgait", "sympy", "dartpy", "numpy")},
+                                "blas": blas_core()}
     assert load_run(run).versions == meta["versions"]
     assert "Made with symgait" in (run / "results.md").read_text()
 
@@ -333,7 +336,17 @@ def test_resuming_under_other_patch_or_library_versions_warns(tiny_run, tmp_path
         state = resume_run(other, options=EvaluatorOptions(workers=0))
     messages = " ".join(str(w.message) for w in caught)
     assert f"sympy {major}.{minor}.99" in messages and "numpy 1.0.0" in messages and "dartpy" not in messages
+    assert "BLAS" not in messages
     assert state.engine.generation == 3
+
+
+def test_resuming_under_other_blas_kernels_warns(tiny_run, tmp_path):
+    from symgait.evolution._runner import RunVersionWarning
+
+    run, _ = tiny_run
+    other = _copy_with_versions(run, tmp_path / "other", blas="Katmai")
+    with pytest.warns(RunVersionWarning, match="made with the Katmai BLAS kernels"):
+        resume_run(other, options=EvaluatorOptions(workers=0))
 
 
 def test_committed_runs_without_versions_still_load_and_report_but_do_not_resume_under_the_new_model(tmp_path):

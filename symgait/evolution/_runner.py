@@ -26,6 +26,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Protocol
 
+from symgait.blas import blas_core
 from symgait.evaluation import (DEFAULT_RETRIES, HANG, EvalFailure, EvaluatorError, RetryReport,
                                 make_evaluator, map_with_retries)
 from symgait.gp import FAILED, Genome, GPEngine, Score, TransientScore, evolve
@@ -195,6 +196,7 @@ def library_versions() -> dict:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = None
+    versions["blas"] = blas_core()  # the kernels change the numbers too (symgait.blas)
     return versions
 
 
@@ -223,9 +225,13 @@ def check_versions(meta: dict, run_file: Path, current: dict | None = None) -> l
         raise RunError(f"{run_file} was made with sympy {was}, this is sympy {now}: its canonical forms "
                        f"and cache keys may differ, so the resumed run would not be the same run; "
                        f"install sympy=={'.'.join(_minor(was))}.* to resume it")
-    return [f"{run_file} was made with {name} {recorded.get(name)}, resuming under {current.get(name)}: "
-            "the result may differ from an uninterrupted run"
-            for name in VERSIONED_LIBRARIES if recorded.get(name) != current.get(name)]
+    differences = [f"{run_file} was made with {name} {recorded.get(name)}, resuming under {current.get(name)}: "
+                   "the result may differ from an uninterrupted run"
+                   for name in VERSIONED_LIBRARIES if recorded.get(name) != current.get(name)]
+    if "blas" in recorded and recorded["blas"] != current.get("blas"):  # runs before it recorded none
+        differences.append(f"{run_file} was made with the {recorded['blas']} BLAS kernels, resuming under "
+                           f"{current.get('blas')}: the result will differ from an uninterrupted run (symgait.blas)")
+    return differences
 
 
 def read_history_records(run_dir: Path, generations: int) -> list[dict]:

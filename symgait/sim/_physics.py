@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from symgait.blas import check_blas
 from symgait.robot import N_JOINTS
 
 from ._actuator import make_actuators
@@ -26,6 +27,7 @@ class Physics:
     """The world of one episode, drawn from ``seed`` (see ``symgait.sim._randomize``)."""
 
     def __init__(self, config: WorldConfig, seed: int = 0):
+        check_blas()  # another CPU's BLAS kernels make other episodes: warn once
         self.config = config
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
