@@ -282,6 +282,9 @@ def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
               help="Screen every genome with one episode this long on one condition; only one that stays up "
                    "is evaluated in full.")
 @click.option("--tune", is_flag=True, help="Tune the constants of the best structures by CMA-ES (memetic GP).")
+@click.option("--restart-after", type=int, default=None, metavar="G",
+              help="Start the search again from fresh random trees when its best has not risen for G "
+                   "generations (the hall of fame stays); default: never.")
 @click.option("--episodes", type=int, default=None,
               help="Randomised episodes per condition (default: the preset's, 3 for quick, 1 for the others); their worlds are drawn from --seed.")
 @click.option("--early-stop/--no-early-stop", default=None,
@@ -325,7 +328,7 @@ def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
               help="Continue the run in --run-dir (or the latest run) from its checkpoint, with its saved settings; "
                    "--generations or --budget set its new limits (at least what it has done).")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
-def evolve(preset, population, generations, budget, screen, tune, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
+def evolve(preset, population, generations, budget, screen, tune, restart_after, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
            early_fall_penalty, jump_weight, aggregate, seed_baseline, seed_gait, from_run, scaled_inputs, variation, workers,
            scheduler, dask_local, run_dir, resume, quiet):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
@@ -348,6 +351,7 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
         if resume:
             # --generations and --budget may extend the run; every other setting is the saved one
             given = {"--population": population, "--slope": slope or None, "--screen": screen, "--tune": tune or None,
+                     "--restart-after": restart_after,
                      "--episodes": episodes,
                      "--early-stop/--no-early-stop": early_stop,
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
@@ -372,7 +376,8 @@ def evolve(preset, population, generations, budget, screen, tune, episodes, earl
                                             jump_weight=jump_weight, seed_gait=seed_gait, aggregate=aggregate,
                                             scaled_inputs=scaled_inputs, variation=variation_weights,
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
-                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall)
+                                            early_stop=early_stop is not False, skip_after_fall=skip_after_fall,
+                                            restart_after=restart_after)
             if from_run is not None:
                 settings = settings_from_run(settings, from_run)
             if run_dir is None:

@@ -21,6 +21,8 @@ def _extras(record: dict) -> str:
         text += f"  promoted {record.get('promoted', 0)}/{record['screened']}"
     if record.get("tuning_evaluations"):
         text += f"  tuning {record['tuning_evaluations']}"
+    if record.get("restarted"):
+        text += "  stagnant: restarting from random trees"
     return text
 
 

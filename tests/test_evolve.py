@@ -152,6 +152,14 @@ def test_each_slope_given_is_a_condition_of_the_run(tmp_path, runs_env):
     assert settings_from_preset("quick", slope=2.0).task.slopes == (2.0,)
 
 
+def test_restart_after_is_saved_with_the_run(tmp_path, runs_env):
+    run = tmp_path / "restarts"
+    symgait("evolve", "--population", "2", "--generations", "1", "--duration", "1", "--episodes", "1", "--workers", "0",
+            "--restart-after", "6", "--run-dir", run, "--quiet", env=runs_env)
+    assert json.loads((run / "run.json").read_text())["settings"]["gp"]["restart_after"] == 6
+    assert settings_from_preset("quick").gp.restart_after is None
+
+
 def test_a_foreign_run_directory_is_left_untouched(tmp_path, runs_env):
     foreign = tmp_path / "foreign"
     foreign.mkdir()
@@ -247,6 +255,8 @@ def test_a_feedback_seed_in_scaled_inputs_is_the_hand_tuned_gait():
     (["--variation", "grafting=0.1"], "--variation: GPConfig.variation: unknown name 'grafting'; choose from"),
     (["--variation", "insertion=-1"], "--variation: GPConfig.variation: weight of 'insertion' must be a finite"),
     (["--resume", "--scaled-inputs"], "drop --scaled-inputs"),
+    (["--restart-after", "0"], "--restart-after must be a number of generations >= 1, got 0"),
+    (["--resume", "--restart-after", "5"], "drop --restart-after"),
 ])
 def test_bad_search_options_are_one_line_and_exit_2(args, message, runs_env):
     proc = symgait("evolve", *args, env=runs_env, check=False)

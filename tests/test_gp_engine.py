@@ -131,7 +131,7 @@ def test_seeding_with_hand_tuned_formulas():
 def test_config_round_trips_and_rejects_bad_values():
     assert GPConfig.from_dict(json.loads(json.dumps(CONFIG.to_dict()))) == CONFIG
     for bad in ({"elite": 200}, {"parsimony": 3.0}, {"slots": "knee"}, {"variation": {"magic": 1.0}},
-                {"init_depth": (2, 12)}):
+                {"init_depth": (2, 12)}, {"restart_after": 0}, {"restart_after": True}, {"restart_after": 1.5}):
         with pytest.raises(ValueError):
             GPConfig(**bad)
 
@@ -191,3 +191,42 @@ def test_gp_never_imports_dart_or_the_simulation():
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
 
+
+
+def _flat_fitness(genome):
+    """Every genome alike: the best never rises after the first generation."""
+    return 0.0
+
+
+def test_a_stagnant_search_restarts_from_fresh_trees_and_keeps_its_hall_of_fame():
+    from dataclasses import replace
+
+    config = replace(CONFIG, restart_after=2)
+    engine = GPEngine(config=config, seed=5)
+    restarts = []
+    for _ in range(7):
+        stats = engine.tell([_flat_fitness(g) for g in engine.ask()])
+        restarts.append(stats.restarted)
+        if stats.restarted:
+            # the next population is all new random trees, none of them scored before (no elite kept)
+            assert not {g.key for g in engine.population} & set(engine.cache.keys())
+            assert engine.hall_of_fame.best() is not None
+    # gen 0 sets the search's best, gens 1 and 2 do not raise it: restart; the new search likewise
+    assert restarts == [0, 0, 1, 0, 0, 1, 0]
+    never = GPEngine(config=CONFIG, seed=5)
+    for _ in range(4):
+        assert not never.tell([_flat_fitness(g) for g in never.ask()]).restarted
+
+
+def test_a_run_with_restarts_resumes_exactly(tmp_path):
+    from dataclasses import replace
+
+    config = replace(CONFIG, restart_after=2)
+    straight = evolve(_flat_fitness, config, generations=6, seed=3)
+    engine = GPEngine(config=config, seed=3)
+    evolve(_flat_fitness, engine=engine, generations=4)
+    engine.save(tmp_path / "state.json")
+    resumed = GPEngine.load(tmp_path / "state.json")
+    evolve(_flat_fitness, engine=resumed, generations=6)
+    assert _reproducible(resumed) == _reproducible(straight)
+    assert sum(s.restarted for s in straight.engine.history) == 2

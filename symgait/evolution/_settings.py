@@ -178,7 +178,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          grammar: str = "motion", round_offspring: bool = False,
                          budget: float | None = None, screen: float | None = None,
                          tune: bool | TuningConfig = False, episodes: int | None = None,
-                         early_stop: bool = True, skip_after_fall: bool | None = None) -> EvolveSettings:
+                         early_stop: bool = True, skip_after_fall: bool | None = None,
+                         restart_after: int | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
@@ -200,6 +201,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     skip_after_fall: with K > 1, run no more of a condition's worlds after a fall there, scoring each as
         the fall (``WalkTask.skip_after_fall``); None: the preset's (on in quick without feedback, off
         otherwise).
+    restart_after: generations without a new best after which the search starts again from random
+        trees (``GPConfig.restart_after``); None: never.
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
@@ -274,6 +277,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                 gp = replace(gp, variation=tuple({**dict(gp.variation), **variation}.items()))
             except ValueError as exc:
                 raise SettingsError(f"--variation: {exc}") from None
+        if restart_after is not None:
+            if isinstance(restart_after, bool) or not isinstance(restart_after, int) or restart_after < 1:
+                raise SettingsError(f"--restart-after must be a number of generations >= 1, got {restart_after!r}")
+            gp = replace(gp, restart_after=restart_after)
         if gp.elite >= gp.population_size:
             gp = replace(gp, elite=gp.population_size - 1)
         if budget is not None and generations is None:

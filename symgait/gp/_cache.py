@@ -94,6 +94,9 @@ class FitnessCache:
     def __len__(self) -> int:
         return len(self._scores)
 
+    def keys(self):
+        return self._scores.keys()
+
     def __getitem__(self, key: str) -> Score:
         return self._scores[key]
 

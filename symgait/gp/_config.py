@@ -154,6 +154,11 @@ class GPConfig:
     unique_offspring: a child identical to a genome already scored or already in the next
         generation is mutated again (up to max_retries times): with small populations, duplicates
         otherwise fill the population and waste its evaluations on cached genomes.
+    restart_after: None (never), or G: a search whose best fitness has not risen for G generations
+        starts again from fresh random trees (the hall of fame and the fitness cache stay, the
+        population goes; the new search's stagnation counts from its own best). A restart strategy
+        as in IPOP-CMA-ES: a population stuck on a deceptive optimum (a gait that stands still and so
+        never falls) costs the rest of the run otherwise.
     round_offspring: True rounds every float of a slot that a variation touched to ``erc_digits``
         significant digits (the engine before 15 December 2026, and every config saved without this key,
         so that old runs resume bit-identically); False (new runs) changes only what the variation
@@ -176,6 +181,7 @@ class GPConfig:
     max_retries: int = 8
     unique_offspring: bool = False
     round_offspring: bool = False
+    restart_after: int | None = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -207,6 +213,9 @@ class GPConfig:
         if not (self.constant_sigma >= 0 and math.isfinite(self.constant_sigma)):
             raise ValueError(f"constant_sigma must be a finite number >= 0, got {self.constant_sigma!r}")
         set_("variation", _weights(self.variation, VARIATION_OPERATORS, "GPConfig.variation"))
+        r = self.restart_after
+        if r is not None and (isinstance(r, bool) or not isinstance(r, int) or r < 1):
+            raise ValueError(f"restart_after must be None or an integer >= 1 (generations), got {r!r}")
         if not isinstance(self.round_offspring, bool):
             raise ValueError(f"round_offspring must be true or false, got {self.round_offspring!r}")
 
@@ -248,6 +257,6 @@ def _tuples(value):
     """JSON lists back to the tuples the dataclasses hold (checked by their __post_init__)."""
     if isinstance(value, list):
         return tuple(_tuples(v) for v in value)
-    if isinstance(value, (str, int, float, bool)):
+    if value is None or isinstance(value, (str, int, float, bool)):
         return value
     raise TypeError(f"unexpected value {value!r} of type {type(value).__name__}")

@@ -82,6 +82,7 @@ class GenerationStats:
     cost: float = 0.0            # sum of the evaluated scores' cost metric (see the module docstring)
     tuning_evaluations: int = 0  # of ``evaluations``, the constant tuner's candidates
     tuned: int = 0               # tuned genomes written back into the population
+    restarted: int = 0           # 1: the next population is fresh random trees (GPConfig.restart_after)
 
     TIMING_FIELDS = ("engine_seconds", "evaluation_seconds")
 
@@ -118,7 +119,7 @@ class GenerationStats:
         return cls(**values)
 
 
-_LATER_FIELDS = ("cost", "tuning_evaluations", "tuned")
+_LATER_FIELDS = ("cost", "tuning_evaluations", "tuned", "restarted")
 
 
 def _as_genome(item, config: GPConfig) -> Genome:
@@ -252,7 +253,12 @@ class GPEngine:
                                                         score.metrics))
             self._start_tuning(fitness, complexity, keys)
         best = int(elite_indices(fitness, complexity, keys, 1)[0])
-        self._breed(fitness, complexity, keys)
+        restart = self._stagnant(float(fitness[best]))
+        if restart:
+            self.population = ramped_half_and_half(self._rng, self._prims, self.config, self.config.population_size,
+                                                   avoid=set(self.cache.keys()))
+        else:
+            self._breed(fitness, complexity, keys)
         self._clock += time.perf_counter() - start
         stats = GenerationStats(
             generation=self.generation, evaluations=len(pending), cache_hits=hits,
@@ -262,12 +268,30 @@ class GPEngine:
             best_complexity=int(complexity[best]), hall_of_fame=len(self.hall_of_fame),
             engine_seconds=self._clock,
             evaluation_seconds=None if evaluation_seconds is None else float(evaluation_seconds),
-            cost=cost, tuning_evaluations=len(pending) - self._pending_population, tuned=tuned)
+            cost=cost, tuning_evaluations=len(pending) - self._pending_population, tuned=tuned,
+            restarted=int(restart))
         self.history.append(stats)
         self.generation += 1
         self._pending = None
         self._clock = 0.0
         return stats
+
+    def _stagnant(self, best_now: float) -> bool:
+        """Whether the search restarts after this generation: its best has not risen for
+        ``restart_after`` generations since it began (the run's start or the last restart).
+        Derived from the history alone, so a resumed run restarts where the uninterrupted one does."""
+        patience = self.config.restart_after
+        if patience is None:
+            return False
+        record, since = -math.inf, 0
+        for best, restarted in [*((s.best, s.restarted) for s in self.history), (best_now, 0)]:
+            if best > record:
+                record, since = best, 0
+            else:
+                since += 1
+            if restarted:
+                record, since = -math.inf, 0
+        return since >= patience
 
     def _valid(self, genome: Genome) -> bool:
         return all(self._variation.valid(e) for e in genome.exprs)

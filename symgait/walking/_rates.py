@@ -77,7 +77,7 @@ class EpisodeRate:
         lo, hi = self.interval
         return {"episodes": self.n, "walked": self.successes, "success_rate": self.rate,
                 "success_interval": [lo, hi], "walks": self.walks,
-                "criterion": f"no fall and velocity >= {self.min_velocity} m/s; walks at >= {WALKS_RATE:.0%}",
+                "criterion": f"valid, no fall and velocity >= {self.min_velocity} m/s; walks at >= {WALKS_RATE:.0%}",
                 "fall_rate": sum(bool(r.fell) for r in self.results) / self.n if self.n else 0.0,
                 "mean_velocity": self.mean("velocity"), "mean_distance": self.mean("distance")}
 
