@@ -283,7 +283,7 @@ def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
                    "is evaluated in full.")
 @click.option("--tune", is_flag=True, help="Tune the constants of the best structures by CMA-ES (memetic GP).")
 @click.option("--restart-after", type=int, default=None, metavar="G",
-              help="Start the search again from fresh random trees when its best has not risen for G "
+              help="Start the search again from fresh random trees when its best has not risen by 5 cm for G "
                    "generations (the hall of fame stays); default: never.")
 @click.option("--episodes", type=int, default=None,
               help="Randomised episodes per condition (default: the preset's, 3 for quick, 1 for the others); their worlds are drawn from --seed.")

@@ -156,7 +156,8 @@ def test_restart_after_is_saved_with_the_run(tmp_path, runs_env):
     run = tmp_path / "restarts"
     symgait("evolve", "--population", "2", "--generations", "1", "--duration", "1", "--episodes", "1", "--workers", "0",
             "--restart-after", "6", "--run-dir", run, "--quiet", env=runs_env)
-    assert json.loads((run / "run.json").read_text())["settings"]["gp"]["restart_after"] == 6
+    gp = json.loads((run / "run.json").read_text())["settings"]["gp"]
+    assert gp["restart_after"] == 6 and gp["restart_gain"] == 0.05
     assert settings_from_preset("quick").gp.restart_after is None
 
 

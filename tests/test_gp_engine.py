@@ -230,3 +230,17 @@ def test_a_run_with_restarts_resumes_exactly(tmp_path):
     evolve(_flat_fitness, engine=resumed, generations=6)
     assert _reproducible(resumed) == _reproducible(straight)
     assert sum(s.restarted for s in straight.engine.history) == 2
+
+
+def test_a_rise_below_the_restart_gain_is_no_progress():
+    from dataclasses import replace
+
+    creeping = iter(range(1000))
+
+    def creep(genome):  # every new genome a millimetre better than the one before
+        return 0.001 * next(creeping)
+
+    for gain, expected in ((0.0, 0), (1.0, 1)):
+        engine = GPEngine(config=replace(CONFIG, restart_after=2, restart_gain=gain), seed=5)
+        flags = [engine.tell([creep(g) for g in engine.ask()]).restarted for _ in range(3)]
+        assert sum(flags) == expected, (gain, flags)

@@ -158,6 +158,10 @@ def _gp(population: int, feedback: bool, grammar: str = "motion", round_offsprin
 # At 5 m a jump in 10 % of ticks costs 0.5 m, what a gait at 0.04 m/s walks in a 12 s episode, so a
 # smooth walker beats a faster one that jumps that often (feedback seed 2: 0.090 m/s, 11 %).
 JUMP_WEIGHT = 5.0
+# --restart-after counts a generation as progress when the best fitness rises by more than 5 cm, what
+# the CPG walks in 1.2 s: feedback seed 3's best stood still from generation 0 and crept from -0.260
+# to -0.235 in 14 steps of millimetres, so with any rise counting it would never have restarted.
+RESTART_GAIN = 0.05
 PRESETS: dict[str, tuple[str, dict, int, int, bool, dict]] = {
     "quick": ("flat", {"duration": 12.0, "episodes": 3, "jump_weight": JUMP_WEIGHT}, 40, 14, False,
               {"skip_after_fall": True, "early_fall_penalty": 2.0}),
@@ -280,7 +284,7 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         if restart_after is not None:
             if isinstance(restart_after, bool) or not isinstance(restart_after, int) or restart_after < 1:
                 raise SettingsError(f"--restart-after must be a number of generations >= 1, got {restart_after!r}")
-            gp = replace(gp, restart_after=restart_after)
+            gp = replace(gp, restart_after=restart_after, restart_gain=RESTART_GAIN)
         if gp.elite >= gp.population_size:
             gp = replace(gp, elite=gp.population_size - 1)
         if budget is not None and generations is None:

@@ -158,7 +158,8 @@ class GPConfig:
         starts again from fresh random trees (the hall of fame and the fitness cache stay, the
         population goes; the new search's stagnation counts from its own best). A restart strategy
         as in IPOP-CMA-ES: a population stuck on a deceptive optimum (a gait that stands still and so
-        never falls) costs the rest of the run otherwise.
+        never falls) costs the rest of the run otherwise. restart_gain: how much the best must rise to
+        count (fitness units): a stander's best creeps up by millimetres for ever.
     round_offspring: True rounds every float of a slot that a variation touched to ``erc_digits``
         significant digits (the engine before 15 December 2026, and every config saved without this key,
         so that old runs resume bit-identically); False (new runs) changes only what the variation
@@ -182,6 +183,7 @@ class GPConfig:
     unique_offspring: bool = False
     round_offspring: bool = False
     restart_after: int | None = None
+    restart_gain: float = 0.0
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -216,6 +218,9 @@ class GPConfig:
         r = self.restart_after
         if r is not None and (isinstance(r, bool) or not isinstance(r, int) or r < 1):
             raise ValueError(f"restart_after must be None or an integer >= 1 (generations), got {r!r}")
+        g = self.restart_gain
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not (math.isfinite(g) and g >= 0):
+            raise ValueError(f"restart_gain must be a finite number >= 0, got {g!r}")
         if not isinstance(self.round_offspring, bool):
             raise ValueError(f"round_offspring must be true or false, got {self.round_offspring!r}")
 

@@ -277,15 +277,16 @@ class GPEngine:
         return stats
 
     def _stagnant(self, best_now: float) -> bool:
-        """Whether the search restarts after this generation: its best has not risen for
-        ``restart_after`` generations since it began (the run's start or the last restart).
-        Derived from the history alone, so a resumed run restarts where the uninterrupted one does."""
-        patience = self.config.restart_after
+        """Whether the search restarts after this generation: its best has not risen by more than
+        ``restart_gain`` for ``restart_after`` generations since it began (the run's start or the last
+        restart). Derived from the history alone, so a resumed run restarts where the uninterrupted
+        one does."""
+        patience, gain = self.config.restart_after, self.config.restart_gain
         if patience is None:
             return False
         record, since = -math.inf, 0
         for best, restarted in [*((s.best, s.restarted) for s in self.history), (best_now, 0)]:
-            if best > record:
+            if best > record + gain:
                 record, since = best, 0
             else:
                 since += 1
