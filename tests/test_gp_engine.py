@@ -244,3 +244,12 @@ def test_a_rise_below_the_restart_gain_is_no_progress():
         engine = GPEngine(config=replace(CONFIG, restart_after=2, restart_gain=gain), seed=5)
         flags = [engine.tell([creep(g) for g in engine.ask()]).restarted for _ in range(3)]
         assert sum(flags) == expected, (gain, flags)
+
+
+def test_a_run_whose_restart_never_triggers_is_the_run_without_it(serial_run):
+    # So a run resumed with the option after generations that would not have triggered it is the
+    # run started with it (results/main_command: feedback seed 0's first 24 generations).
+    from dataclasses import replace
+
+    patient = evolve(hash_fitness, replace(CONFIG, restart_after=50, restart_gain=0.05), generations=4, seed=11)
+    assert _reproducible(patient) == _reproducible(serial_run)
