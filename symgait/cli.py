@@ -254,6 +254,52 @@ def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed
     click.echo(f"all inputs held, again: {again} {result.fix_input_options()}")
 
 
+# ----------------------------------------------------------------------------- validate
+@cli.command()
+@click.argument("run", metavar="RUN", default="best")
+@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
+@click.option("--course", default=None, help="A named course instead of a slope.")
+@click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
+@click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Randomised worlds per hall-of-fame entry, the same worlds for every entry.")
+@click.option("--seed", type=click.IntRange(min=0), default=1000, show_default=True,
+              help="Seed the validation worlds are drawn from: not the run's, nor the one held out for a claim.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+def validate(run, slope, course, duration, episodes, seed, as_json):
+    """Choose a run's gait on longer validation worlds: every hall-of-fame entry, then the one that walks.
+
+    RUN is a run directory or 'best' (the latest run). Writes RUN/validation.json; use the chosen rank
+    with --rank in simulate, ablate and export."""
+    from symgait.evolution import validate_run
+    from symgait.runs import RunError
+
+    world = _world_config(slope=slope, course=course)
+    _check_duration(duration)
+    if run != "best" and not Path(run).is_dir():
+        raise CLIError(f"{run!r} is not a run directory; give one, or 'best' for the latest run")
+    try:
+        result = validate_run(None if run == "best" else Path(run), world, episodes=episodes,
+                              duration=duration, seed=seed)
+    except RunError as exc:
+        raise CLIError(str(exc)) from None
+    if as_json:
+        _echo_json(result.to_dict())
+        return
+    click.echo(f"{result.run_dir} on {_world_label(world)} ({world.model_version}), {episodes} randomised "
+               f"episodes of {duration:g} s from seed {seed} per hall-of-fame entry:")
+    click.echo(f"  {'rank':>4}  {'fitness':>8}  {'walked':>7}  {'95 % interval':>13}  {'falls':>5}  "
+               f"{'invalid':>7}  mean velocity")
+    for row in result.rows:
+        lo, hi = row["success_interval"]
+        velocity = row["mean_velocity"]
+        mark = "  <- chosen" if row["rank"] == result.chosen else ""
+        click.echo(f"  {row['rank']:>4}  {row['fitness']:>8.4g}  {row['walked']:>3}/{row['episodes']:<3}  "
+                   f"{lo:>6.2f}-{hi:<6.2f}  {row['falls']:>5}  {row['invalid']:>7}  "
+                   + ("-" if velocity is None else f"{velocity:.4f} m/s") + mark)
+    click.echo(f"chosen: rank {result.chosen} (written to {result.run_dir / 'validation.json'}); "
+               f"e.g. symgait simulate --controller {run} --rank {result.chosen}")
+
+
 # ----------------------------------------------------------------------------- evolve
 def _name_values(pairs, *, option: str, form: str, example: str) -> dict | None:
     """Repeated NAME=NUMBER options as a dict; the names are checked where they are used."""

@@ -1,0 +1,89 @@
+"""Choosing a run's gait on validation worlds: every hall-of-fame entry on N longer randomised episodes.
+
+The hall of fame ranks gaits by their training fitness: K short episodes (12 s in the quick preset)
+on worlds drawn from the run's seed. Two ways a gait can rank first there and still not walk: it falls
+after the training episode's end, or it turns, and over 30 s its sideways drift takes it out of the
+world. Both show only on longer episodes, so ``validate_run`` scores every entry on ``episodes``
+randomised worlds of ``duration`` s drawn from a validation seed that is not the run's, and picks the
+entry that walks (>= ``WALKS_RATE`` of the worlds), then the one that walks most of them, then the
+fastest. The held-out worlds of a claim must be drawn from yet another seed: the validation worlds have
+taken part in the choice.
+
+The result is written to the run directory as ``validation.json``; nothing else of the run changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from symgait.runs import RunError, latest_run, write_json
+from symgait.walking import FormulaController, WALKS_RATE, run_rate
+
+from ._results import gait_from_run, ranked_entries
+from ._runner import load_run
+
+__all__ = ["VALIDATION_FILE", "RunValidation", "validate_run"]
+
+VALIDATION_FILE = "validation.json"
+VALIDATION_FORMAT = "symgait-validation/1"
+
+
+@dataclass(frozen=True)
+class RunValidation:
+    """rows: one dict per hall-of-fame rank (its training fitness and its validation figures);
+    chosen: the rank picked (1-based)."""
+
+    run_dir: Path
+    seed: int
+    episodes: int
+    duration: float
+    model: str
+    rows: list
+    chosen: int
+
+    def to_dict(self) -> dict:
+        return {"format": VALIDATION_FORMAT, "run": str(self.run_dir), "seed": self.seed,
+                "episodes": self.episodes, "duration": self.duration, "model": self.model,
+                "rule": (f"the rank that walks (>= {WALKS_RATE:.0%} of the worlds), then walks most worlds, "
+                         "then has the highest mean velocity"),
+                "chosen_rank": self.chosen, "rows": self.rows}
+
+
+def _preference(row: dict) -> tuple:
+    velocity = row["mean_velocity"]
+    return (row["walks"], row["walked"], -1e9 if velocity is None else velocity)
+
+
+def validate_run(run_dir: Path | None, world, *, episodes: int, duration: float, seed: int,
+                 write: bool = True) -> RunValidation:
+    """Score every hall-of-fame entry of a run (None: the latest) on ``episodes`` randomised worlds of
+    ``world`` drawn from ``seed`` (not the run's own seed, whose worlds it trained on), each ``duration``
+    s long, and choose one; written to ``RUN/validation.json`` unless ``write`` is False."""
+    run_dir = latest_run() if run_dir is None else Path(run_dir)
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise RunError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    if not duration > 0:
+        raise RunError(f"--duration must be > 0 s, got {duration!r}")
+    state = load_run(run_dir)
+    if seed == state.settings.seed:
+        raise RunError(f"--seed {seed} is the run's own seed, whose worlds it trained on: "
+                       "validate on another seed (e.g. 1000), and hold out a third for the claim")
+    entries = ranked_entries(state)
+    if not entries:
+        raise RunError(f"run {run_dir} has no hall of fame yet")
+    rows = []
+    for rank, entry in enumerate(entries, start=1):
+        spec, _ = gait_from_run(run_dir, rank=rank)
+        rate = run_rate(FormulaController(spec), world, duration, episodes=episodes, seed=seed)
+        lo, hi = rate.interval
+        rows.append({"rank": rank, "fitness": float(entry.fitness), "walked": rate.successes,
+                     "episodes": rate.n, "success_interval": [lo, hi], "walks": rate.walks,
+                     "falls": sum(bool(r.fell) for r in rate.results),
+                     "invalid": sum(bool(r.invalid) for r in rate.results),
+                     "mean_velocity": rate.mean("velocity")})
+    chosen = max(rows, key=_preference)["rank"]  # max keeps the first, the fitter, of equal rows
+    result = RunValidation(run_dir, seed, episodes, float(duration), world.model_version, rows, chosen)
+    if write:
+        write_json(run_dir / VALIDATION_FILE, result.to_dict())
+    return result
