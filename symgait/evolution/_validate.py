@@ -14,6 +14,7 @@ The result is written to the run directory as ``validation.json``; nothing else 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from symgait.walking import FormulaController, WALKS_RATE, run_rate
 from ._results import gait_from_run, ranked_entries
 from ._runner import load_run
 
-__all__ = ["VALIDATION_FILE", "RunValidation", "validate_run"]
+__all__ = ["VALIDATION_FILE", "RunValidation", "choose_rank", "validate_run"]
 
 VALIDATION_FILE = "validation.json"
 VALIDATION_FORMAT = "symgait-validation/1"
@@ -50,9 +51,17 @@ class RunValidation:
                 "chosen_rank": self.chosen, "rows": self.rows}
 
 
-def _preference(row: dict) -> tuple:
-    velocity = row["mean_velocity"]
-    return (row["walks"], row["walked"], -1e9 if velocity is None else velocity)
+def choose_rank(rows: list) -> int:
+    """The rank of the row that walks, then walks most worlds, then is fastest; of equal rows the
+    first (the fitter in training)."""
+    if not rows:
+        raise ValueError("no rows to choose from")
+
+    def preference(row: dict) -> tuple:
+        velocity = row["mean_velocity"]
+        return (row["walks"], row["walked"], -math.inf if velocity is None else velocity)
+
+    return max(rows, key=preference)["rank"]  # max keeps the first of equal maxima
 
 
 def validate_run(run_dir: Path | None, world, *, episodes: int, duration: float, seed: int,
@@ -82,8 +91,7 @@ def validate_run(run_dir: Path | None, world, *, episodes: int, duration: float,
                      "falls": sum(bool(r.fell) for r in rate.results),
                      "invalid": sum(bool(r.invalid) for r in rate.results),
                      "mean_velocity": rate.mean("velocity")})
-    chosen = max(rows, key=_preference)["rank"]  # max keeps the first, the fitter, of equal rows
-    result = RunValidation(run_dir, seed, episodes, float(duration), world.model_version, rows, chosen)
+    result = RunValidation(run_dir, seed, episodes, float(duration), world.model_version, rows, choose_rank(rows))
     if write:
         write_json(run_dir / VALIDATION_FILE, result.to_dict())
     return result

@@ -1,0 +1,76 @@
+"""Choosing a run's gait on validation worlds (`symgait validate`): a real tiny run, real DART episodes."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from symgait.evolution import (VALIDATION_FILE, EvaluatorOptions, choose_rank, gait_from_run, load_run,
+                               ranked_entries, settings_from_preset, start_run, validate_run)
+from symgait.runs import RunError
+from symgait.sim import WorldConfig
+from symgait.walking import FormulaController, run_rate
+
+
+def symgait(*args):
+    return subprocess.run([sys.executable, "-m", "symgait.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=600)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("validate") / "run"
+    start_run(settings_from_preset("quick", generations=2, population=4, duration=1.0, seed=2), run,
+              options=EvaluatorOptions(workers=0))
+    return run
+
+
+def _row(rank, walked, velocity, n=10):
+    return {"rank": rank, "walked": walked, "episodes": n, "walks": walked >= 0.8 * n, "mean_velocity": velocity}
+
+
+def test_the_rank_that_walks_is_chosen_over_a_faster_one_that_does_not():
+    assert choose_rank([_row(1, 4, 0.12), _row(2, 10, 0.05)]) == 2
+    assert choose_rank([_row(1, 8, 0.12), _row(2, 10, 0.05)]) == 2    # both walk: the one that walks more
+    assert choose_rank([_row(1, 10, 0.05), _row(2, 10, 0.09)]) == 2   # equal worlds: the faster
+    assert choose_rank([_row(1, 10, 0.05), _row(2, 10, 0.05)]) == 1   # equal: the fitter in training
+    assert choose_rank([_row(1, 0, None), _row(2, 0, 0.0)]) == 2
+    with pytest.raises(ValueError):
+        choose_rank([])
+
+
+def test_every_entry_is_scored_on_the_validation_worlds_and_the_choice_is_written(tiny_run):
+    world = WorldConfig()
+    result = validate_run(tiny_run, world, episodes=2, duration=2.0, seed=1000)
+    entries = ranked_entries(load_run(tiny_run))
+    assert [r["rank"] for r in result.rows] == list(range(1, len(entries) + 1))
+    assert [r["fitness"] for r in result.rows] == [e.fitness for e in entries]
+    assert result.chosen == choose_rank(result.rows)
+    # a row is that rank's gait on the seed's worlds, episode for episode
+    spec, _ = gait_from_run(tiny_run, rank=result.chosen)
+    rate = run_rate(FormulaController(spec), world, 2.0, episodes=2, seed=1000)
+    row = result.rows[result.chosen - 1]
+    assert (row["walked"], row["falls"], row["mean_velocity"]) == (
+        rate.successes, sum(bool(r.fell) for r in rate.results), rate.mean("velocity"))
+    saved = json.loads((tiny_run / VALIDATION_FILE).read_text())
+    assert saved["chosen_rank"] == result.chosen and saved["seed"] == 1000 and saved["rows"] == result.rows
+
+
+def test_the_runs_own_seed_and_bad_arguments_are_refused_with_the_fix(tiny_run):
+    with pytest.raises(RunError, match="the run's own seed"):
+        validate_run(tiny_run, WorldConfig(), episodes=1, duration=1.0, seed=2)
+    with pytest.raises(RunError, match="--episodes"):
+        validate_run(tiny_run, WorldConfig(), episodes=0, duration=1.0, seed=1000)
+
+
+def test_the_command_prints_the_choice_and_refuses_what_is_not_a_run(tiny_run, tmp_path):
+    proc = symgait("validate", tiny_run, "--episodes", "1", "--duration", "1", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert 1 <= data["chosen_rank"] <= len(data["rows"]) and data["episodes"] == 1
+    proc = symgait("validate", tiny_run, "--episodes", "1", "--duration", "1")
+    assert proc.returncode == 0 and "<- chosen" in proc.stdout and "--rank" in proc.stdout
+    for args in [(tmp_path / "nothing",), (tiny_run, "--seed", "2"), (tiny_run, "--duration", "-1")]:
+        proc = symgait("validate", *args)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
