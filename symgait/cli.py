@@ -34,6 +34,31 @@ def _json_default(value):
     return str(value)
 
 
+class RankType(click.ParamType):
+    """A hall-of-fame rank (1 = fittest in training) or 'validated', the rank `symgait validate` chose."""
+
+    name = "N|validated"
+
+    def convert(self, value, param, ctx):
+        from symgait.resolve import VALIDATED
+
+        if isinstance(value, int) or value == VALIDATED:
+            return value
+        try:
+            rank = int(value)
+        except ValueError:
+            rank = 0
+        if rank < 1:
+            self.fail(f"{value!r} is neither a rank (an integer >= 1) nor '{VALIDATED}'", param, ctx)
+        return rank
+
+
+_rank_option = click.option(
+    "--rank", type=RankType(), default=1, show_default=True,
+    help="Hall-of-fame rank of a run's gait (1 = fittest in training), or 'validated': the rank "
+         "`symgait validate` chose.")
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="symgait")
 def cli():
@@ -45,7 +70,7 @@ def cli():
 @click.option("--controller", "controller_name", default="baseline", show_default=True,
               help="'baseline' (the hand-tuned CPG), cpg-short, cpg-short-fb, an exported controller (.py or .c), "
                    "a gait.json, 'best' or a run directory.")
-@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@_rank_option
 @click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
 @click.option("--course", default=None, help="A named course instead of a slope.")
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds.")
@@ -200,7 +225,7 @@ def _world_label(world) -> str:
 # ----------------------------------------------------------------------------- ablate
 @cli.command()
 @click.argument("controller_name", metavar="CONTROLLER", default="best")
-@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@_rank_option
 @click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
 @click.option("--course", default=None, help="A named course instead of a slope.")
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
@@ -269,7 +294,7 @@ def validate(run, slope, course, duration, episodes, seed, as_json):
     """Choose a run's gait on longer validation worlds: every hall-of-fame entry, then the one that walks.
 
     RUN is a run directory or 'best' (the latest run). Writes RUN/validation.json; use the chosen rank
-    with --rank in simulate, ablate and export."""
+    with --rank validated (or its number) in simulate, ablate, export and replay."""
     from symgait.evolution import validate_run
     from symgait.runs import RunError
 
@@ -297,7 +322,7 @@ def validate(run, slope, course, duration, episodes, seed, as_json):
                    f"{lo:>6.2f}-{hi:<6.2f}  {row['falls']:>5}  {row['invalid']:>7}  "
                    + ("-" if velocity is None else f"{velocity:.4f} m/s") + mark)
     click.echo(f"chosen: rank {result.chosen} (written to {result.run_dir / 'validation.json'}); "
-               f"e.g. symgait simulate --controller {run} --rank {result.chosen}")
+               f"e.g. symgait simulate --controller {run} --rank validated")
 
 
 # ----------------------------------------------------------------------------- evolve
@@ -493,7 +518,7 @@ def table(run, with_latex):
 @cli.command()
 @click.option("--lang", type=click.Choice(["c", "python"]), required=True, help="Target language.")
 @click.argument("what")
-@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@_rank_option
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Output directory (default: generated/<slug of the gait>/<lang>/).")
 @click.option("--name", default=None,
@@ -532,7 +557,7 @@ def export(lang, what, rank, out_dir, name):
 @click.argument("what")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Animation file: .gif or .html (self-contained page).")
-@click.option("--rank", type=int, default=1, show_default=True, help="Hall-of-fame rank for a run.")
+@_rank_option
 @click.option("--slope", type=float, default=0.0, show_default=True)
 @click.option("--course", default=None)
 @click.option("--duration", type=float, default=10.0, show_default=True)

@@ -3,13 +3,16 @@
 Names: ``baseline`` (the hand-tuned CPG) and the other hand-tuned gaits of ``symgait.walking.HAND_TUNED``
 (``cpg-short``, ``cpg-short-fb``), a ``gait.json`` or genome file, an exported controller
 (``.py`` or ``.c``), ``best`` (the top of the latest run's hall of fame) or a run directory.
+A run's gait is a hall-of-fame rank, or ``"validated"``: the rank ``symgait validate`` chose.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["ResolveError", "resolve_gait", "resolve_controller"]
+__all__ = ["ResolveError", "resolve_gait", "resolve_controller", "VALIDATED"]
+
+VALIDATED = "validated"
 
 
 class ResolveError(ValueError):
@@ -25,22 +28,29 @@ def _read_json(path: Path):
         raise ResolveError(str(exc)) from None
 
 
-def resolve_gait(name: str, *, rank: int = 1):
-    """The GaitSpec behind a name (baseline, gait/genome JSON, best, run directory) and a label."""
+def resolve_gait(name: str, *, rank: int | str = 1):
+    """The GaitSpec behind a name (baseline, gait/genome JSON, best, run directory) and a label; rank
+    (an int or ``VALIDATED``) picks a run's hall-of-fame entry."""
     from symgait.serialize import FormatError, gait_from_dict
 
     from symgait.walking import HAND_TUNED, hand_tuned_spec
 
+    is_run = name == "best" or Path(name).is_dir()
+    if rank == VALIDATED and not is_run:
+        raise ResolveError(f"--rank {VALIDATED} needs a run ('best' or a run directory), not {name!r}")
     if name == "baseline":
         return hand_tuned_spec(name), "baseline CPG"
     if name in HAND_TUNED:
         return hand_tuned_spec(name), name
-    if name == "best" or Path(name).is_dir():
-        from symgait.evolution import gait_from_run
+    if is_run:
+        from symgait.evolution import gait_from_run, validated_rank
         from symgait.runs import RunError
 
+        run_dir = None if name == "best" else Path(name)
         try:
-            return gait_from_run(None if name == "best" else Path(name), rank=rank)
+            if rank == VALIDATED:
+                rank = validated_rank(run_dir)
+            return gait_from_run(run_dir, rank=rank)
         except RunError as exc:
             raise ResolveError(str(exc)) from None
     path = Path(name)
@@ -61,7 +71,7 @@ def resolve_gait(name: str, *, rank: int = 1):
                        "exported controller (.py or .c)")
 
 
-def resolve_controller(name: str, *, rank: int = 1, fixed_inputs: dict[str, float] | None = None):
+def resolve_controller(name: str, *, rank: int | str = 1, fixed_inputs: dict[str, float] | None = None):
     """A controller object (reset/step) and a label for a name; exported .py/.c files load as code.
 
     fixed_inputs: feedback input -> constant it reads instead of its sensor (formulas only)."""
@@ -70,6 +80,8 @@ def resolve_controller(name: str, *, rank: int = 1, fixed_inputs: dict[str, floa
         raise ResolveError(f"inputs can be fixed only in formulas, not in exported code ({path.name}): "
                            "name the run, 'best' or a gait or genome .json instead")
     if path.suffix in (".py", ".c"):
+        if rank == VALIDATED:
+            raise ResolveError(f"--rank {VALIDATED} needs a run ('best' or a run directory), not {path.name}")
         if not path.is_file():
             raise ResolveError(f"controller file {path} does not exist")
         from symgait.export import ExportError, load_controller

@@ -1,6 +1,7 @@
 """Choosing a run's gait on validation worlds (`symgait validate`): a real tiny run, real DART episodes."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -21,7 +22,7 @@ def symgait(*args):
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     run = tmp_path_factory.mktemp("validate") / "run"
-    start_run(settings_from_preset("quick", generations=2, population=4, duration=1.0, seed=2), run,
+    start_run(settings_from_preset("quick", generations=2, population=6, duration=1.0, seed=3), run,
               options=EvaluatorOptions(workers=0))
     return run
 
@@ -59,7 +60,7 @@ def test_every_entry_is_scored_on_the_validation_worlds_and_the_choice_is_writte
 
 def test_the_runs_own_seed_and_bad_arguments_are_refused_with_the_fix(tiny_run):
     with pytest.raises(RunError, match="the run's own seed"):
-        validate_run(tiny_run, WorldConfig(), episodes=1, duration=1.0, seed=2)
+        validate_run(tiny_run, WorldConfig(), episodes=1, duration=1.0, seed=3)
     with pytest.raises(RunError, match="--episodes"):
         validate_run(tiny_run, WorldConfig(), episodes=0, duration=1.0, seed=1000)
 
@@ -71,6 +72,50 @@ def test_the_command_prints_the_choice_and_refuses_what_is_not_a_run(tiny_run, t
     assert 1 <= data["chosen_rank"] <= len(data["rows"]) and data["episodes"] == 1
     proc = symgait("validate", tiny_run, "--episodes", "1", "--duration", "1")
     assert proc.returncode == 0 and "<- chosen" in proc.stdout and "--rank" in proc.stdout
-    for args in [(tmp_path / "nothing",), (tiny_run, "--seed", "2"), (tiny_run, "--duration", "-1")]:
+    for args in [(tmp_path / "nothing",), (tiny_run, "--seed", "3"), (tiny_run, "--duration", "-1")]:
         proc = symgait("validate", *args)
         assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
+
+
+def test_rank_validated_is_the_chosen_rank_until_the_hall_of_fame_changes(tiny_run, tmp_path):
+    from symgait.resolve import ResolveError, resolve_gait
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    (run / VALIDATION_FILE).unlink(missing_ok=True)
+    with pytest.raises(ResolveError, match="symgait validate"):
+        resolve_gait(str(run), rank="validated")
+    result = validate_run(run, WorldConfig(), episodes=1, duration=1.0, seed=1000)
+    spec, label = resolve_gait(str(run), rank="validated")
+    assert label.endswith(f"_rank{result.chosen}")
+    assert dict(spec.formulas) == dict(gait_from_run(run, rank=result.chosen)[0].formulas)
+    saved = json.loads((run / VALIDATION_FILE).read_text())
+    last = len(saved["rows"])
+    assert last > 1
+    (run / VALIDATION_FILE).write_text(json.dumps({**saved, "chosen_rank": last}))
+    assert resolve_gait(str(run), rank="validated")[1].endswith(f"_rank{last}")
+    # a validation of another hall of fame (a run resumed since) must be made again, not used
+    saved["rows"][0]["fitness"] += 1.0
+    (run / VALIDATION_FILE).write_text(json.dumps(saved))
+    with pytest.raises(ResolveError, match="another hall of fame"):
+        resolve_gait(str(run), rank="validated")
+    (run / VALIDATION_FILE).write_text("{not json")
+    with pytest.raises(ResolveError, match="corrupt"):
+        resolve_gait(str(run), rank="validated")
+    with pytest.raises(ResolveError, match="needs a run"):
+        resolve_gait("baseline", rank="validated")
+
+
+def test_the_commands_take_rank_validated_and_refuse_bad_ranks(tiny_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    assert symgait("validate", run, "--episodes", "1", "--duration", "1").returncode == 0
+    chosen = json.loads((run / VALIDATION_FILE).read_text())["chosen_rank"]
+    proc = symgait("simulate", "--controller", run, "--rank", "validated", "--duration", "1",
+                   "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert f"run_rank{chosen} on flat ground" in proc.stdout
+    for args in [("--controller", run, "--rank", "0"), ("--controller", run, "--rank", "first"),
+                 ("--controller", "baseline", "--rank", "validated")]:
+        proc = symgait("simulate", *args, "--duration", "1")
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr

@@ -10,6 +10,8 @@ fastest. The held-out worlds of a claim must be drawn from yet another seed: the
 taken part in the choice.
 
 The result is written to the run directory as ``validation.json``; nothing else of the run changes.
+``validated_rank`` reads the choice back (``--rank validated``), and refuses it once the hall of fame it
+was made on has changed (a resumed run).
 """
 
 from __future__ import annotations
@@ -18,13 +20,13 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from symgait.runs import RunError, latest_run, write_json
+from symgait.runs import RunError, latest_run, read_json, write_json
 from symgait.walking import FormulaController, WALKS_RATE, run_rate
 
 from ._results import gait_from_run, ranked_entries
 from ._runner import load_run
 
-__all__ = ["VALIDATION_FILE", "RunValidation", "choose_rank", "validate_run"]
+__all__ = ["VALIDATION_FILE", "RunValidation", "choose_rank", "validate_run", "validated_rank"]
 
 VALIDATION_FILE = "validation.json"
 VALIDATION_FORMAT = "symgait-validation/1"
@@ -95,3 +97,28 @@ def validate_run(run_dir: Path | None, world, *, episodes: int, duration: float,
     if write:
         write_json(run_dir / VALIDATION_FILE, result.to_dict())
     return result
+
+
+def validated_rank(run_dir: Path | None) -> int:
+    """The rank chosen by the last ``validate_run`` of a run (None: the latest), checked against the run's
+    hall of fame as it is now: a run resumed since has other entries, and its choice must be made again."""
+    run_dir = latest_run() if run_dir is None else Path(run_dir)
+    path = run_dir / VALIDATION_FILE
+    if not path.is_file():
+        raise RunError(f"run {run_dir} has not been validated: run `symgait validate {run_dir}` first")
+    data = read_json(path, what="validation file")
+    rows = data.get("rows") if isinstance(data, dict) else None
+    chosen = data.get("chosen_rank") if isinstance(data, dict) else None
+    if (data.get("format") if isinstance(data, dict) else None) != VALIDATION_FORMAT or not isinstance(rows, list) \
+            or isinstance(chosen, bool) or not isinstance(chosen, int) or not 1 <= chosen <= len(rows):
+        raise RunError(f"{path} is not a {VALIDATION_FORMAT} file with a chosen rank among its rows; "
+                       f"run `symgait validate {run_dir}` again")
+    entries = ranked_entries(load_run(run_dir))
+    try:
+        validated = [float(row["fitness"]) for row in rows]
+    except (TypeError, KeyError, ValueError):
+        raise RunError(f"{path} has rows without a fitness; run `symgait validate {run_dir}` again") from None
+    if validated != [float(entry.fitness) for entry in entries]:
+        raise RunError(f"{path} was written for another hall of fame than run {run_dir} has now (resumed "
+                       f"since?): run `symgait validate {run_dir}` again")
+    return chosen
