@@ -277,7 +277,7 @@ def test_simulate_says_why_an_episode_without_a_fall_did_not_count(capsys):
     # its row must not read like a walk.
     from dataclasses import replace
 
-    from symgait.cli import _simulate_rate_output
+    from symgait.cli._gait_commands import _simulate_rate_output
     from symgait.sim import WorldConfig, run_episode
     from symgait.sim.bench import StandingController
     from symgait.walking import EpisodeRate

@@ -148,7 +148,7 @@ def test_no_module_name_in_two_places():
 
 def test_the_library_never_imports_click():
     for path in PACKAGE.rglob("*.py"):
-        if path.name != "cli.py":
+        if path.relative_to(PACKAGE).parts[0] != "cli":
             assert not re.search(r"^\s*(import click|from click)", path.read_text(encoding="utf-8"), re.M), path
 
 

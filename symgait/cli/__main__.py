@@ -1,0 +1,7 @@
+"""``python -m symgait.cli``: the ``symgait`` command."""
+
+import sys
+
+from symgait.cli import main
+
+sys.exit(main())

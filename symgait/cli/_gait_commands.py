@@ -1,0 +1,233 @@
+"""Commands on one gait: simulate, ablate, validate (the choice of a run's gait) and replay."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ._options import (CLIError, _check_duration, _echo_json, _name_values, _rank_option, _slug, _world_config,
+                       _world_label, _world_overrides, _writable)
+
+# ----------------------------------------------------------------------------- simulate
+@click.command()
+@click.option("--controller", "controller_name", default="baseline", show_default=True,
+              help="'baseline' (the hand-tuned CPG), cpg-short, cpg-short-fb, an exported controller (.py or .c), "
+                   "a gait.json, 'best' or a run directory.")
+@_rank_option
+@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
+@click.option("--course", default=None, help="A named course instead of a slope.")
+@click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Directory for the time series CSV and plot (default: runs/simulate/<controller>-<ground>/).")
+@click.option("--plot", is_flag=True, help="Also write a PNG of the functional analysis.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+@click.option("--episodes", type=int, default=1, show_default=True,
+              help="Randomised episodes (worlds drawn from --seed); more than one prints the walking rate "
+                   "with its 95 % Wilson interval.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed the episodes' worlds are drawn from.")
+@click.option("--nominal", is_flag=True, help="The nominal world: no randomised friction, masses, servos or posture.")
+@click.option("--model", "sim_model", type=click.Choice(["mx28", "velocity-servo"]), default="mx28",
+              show_default=True, help="Simulation model: the MX-28 motor, or the velocity servos of runs "
+                                      "made before 15 December 2026 (ideal sensors, no latency, nominal world).")
+@click.option("--world", "world_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A JSON object of world settings (symgait.sim.WorldConfig fields: friction, latency, "
+                   "mx28, sensors, randomization, ...), e.g. {\"sensors\": {\"gyro_noise\": 0.02}}.")
+@click.option("--fix-input", "fixed_inputs", multiple=True, metavar="INPUT=VALUE",
+              help="Hold a feedback input at a constant instead of its sensor, e.g. pitch=0 (repeatable; "
+                   "formulas only): what the gait does without that pathway.")
+def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_json, episodes, seed, nominal,
+             sim_model, world_file, fixed_inputs):
+    """Run one controller in the DART simulation and print its gait metrics."""
+    from symgait.resolve import ResolveError, resolve_controller
+    from symgait.report import metrics_dict, metrics_table
+
+    world = _world_config(slope=slope, course=course, nominal=nominal, sim_model=sim_model,
+                          overrides=_world_overrides(world_file))
+    _check_duration(duration)
+    if episodes < 1:
+        raise CLIError(f"--episodes must be at least 1, got {episodes}")
+    if seed < 0:
+        raise CLIError(f"--seed must be a non-negative integer, got {seed}")
+    fixed = _name_values(fixed_inputs, option="--fix-input", form="INPUT=VALUE", example="pitch=0")
+    try:
+        controller, label = resolve_controller(controller_name, rank=rank, fixed_inputs=fixed)
+    except ResolveError as exc:
+        raise CLIError(str(exc)) from None
+    if out_dir is None:
+        from symgait.runs import RUNS_ROOT
+
+        out_dir = RUNS_ROOT() / "simulate" / _slug(f"{label}-{_world_label(world)}")
+    _writable(out_dir, "--out directory")  # before the episodes, not after them
+    from symgait.walking import run_rate
+
+    rate = run_rate(controller, world, duration, episodes=episodes, seed=seed, record=True)
+    result = rate.results[0]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv = out_dir / "timeseries.csv"
+    result.timeseries.to_csv(csv, index=False)
+    written = [csv]
+    if plot:
+        from symgait.plots import plot_functional
+
+        written.append(plot_functional({label: result}, out_dir / "functional.png"))
+    extra = {"fixed_inputs": fixed} if fixed else {}
+    if episodes > 1:
+        _simulate_rate_output(rate, label, world, written, as_json, extra)
+        return
+    if as_json:
+        _echo_json({**metrics_dict(result), **extra})
+    else:
+        click.echo(metrics_table(result, title=f"{label} on {_world_label(world)}"))
+        for path in written:
+            click.echo(f"wrote {path}")
+
+def _simulate_rate_output(rate, label, world, written, as_json, extra) -> None:
+    from symgait.report import metrics_dict
+
+    summary = rate.summary()
+    per_episode = [metrics_dict(r) for r in rate.results]
+    if as_json:
+        _echo_json({**summary, "model": world.model_version, **extra, "per_episode": per_episode})
+        return
+    lo, hi = summary["success_interval"]
+    click.echo(f"{label} on {_world_label(world)} ({world.model_version}), {rate.n} randomised episodes:")
+    for m in per_episode:
+        fall = (f"fell at {m['fall_time']:.2f} s" if m["fell"] else
+                f"no fall, but not counted: {m['invalid']}" if m["invalid"] else "no fall")
+        click.echo(f"  seed {int(m['seed']):>10}  distance {m['distance']:+.3f} m  velocity {m['velocity']:+.4f} m/s  {fall}")
+    click.echo(f"walked {rate.successes}/{rate.n}: success rate {rate.rate:.2f} (95 % interval {lo:.2f}-{hi:.2f}); "
+               f"{'walks' if rate.walks else 'does not walk'} ({summary['criterion']})")
+    for path in written:
+        click.echo(f"wrote {path} (episode 1)")
+
+# ----------------------------------------------------------------------------- ablate
+@click.command()
+@click.argument("controller_name", metavar="CONTROLLER", default="best")
+@_rank_option
+@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
+@click.option("--course", default=None, help="A named course instead of a slope.")
+@click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
+@click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Randomised episodes per row, the same worlds for every row.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed the episodes' worlds are drawn from.")
+@click.option("--fix-input", "fixed_inputs", multiple=True, metavar="INPUT=VALUE",
+              help="Hold this input at VALUE instead of its mean over the first world (repeatable).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed_inputs, as_json):
+    """Which sensors a gait needs: it walks again with each feedback input held at its mean, then all.
+
+    CONTROLLER is a gait with feedback: a run directory, 'best', a gait or genome .json, or cpg-short-fb."""
+    from symgait.resolve import ResolveError, resolve_gait
+    from symgait.walking import WITH_SENSORS, ablate as run_ablation
+
+    world = _world_config(slope=slope, course=course)
+    _check_duration(duration)
+    values = _name_values(fixed_inputs, option="--fix-input", form="INPUT=VALUE", example="pitch=0")
+    try:
+        spec, label = resolve_gait(controller_name, rank=rank)
+    except ResolveError as exc:
+        raise CLIError(str(exc)) from None
+    try:
+        result = run_ablation(spec, world, duration, episodes=episodes, seed=seed, values=values)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    again = (f"symgait simulate --controller {controller_name}" + (f" --rank {rank}" if rank != 1 else "")
+             + f" --episodes {episodes} "
+             f"--duration {duration:g} --seed {seed}" + (f" --slope {slope:g}" if slope else "")
+             + (f" --course {course}" if course else ""))
+    if as_json:
+        _echo_json({"controller": label, "model": world.model_version, "world": _world_label(world),
+                    "duration": duration, "seed": seed, "held": result.held, "needs_sensors": result.needs_sensors,
+                    "rows": result.rows(), "simulate": again})
+        return
+    click.echo(f"{label} on {_world_label(world)} ({world.model_version}), {episodes} randomised episodes "
+               f"of {duration:g} s from seed {seed} per row:")
+    click.echo(f"  {'held':<34} {'walked':>7}  {'95 % interval':>13}  {'falls':>5}  mean velocity")
+    for row in result.rows():
+        held = ", ".join(f"{n}={v:g}" for n, v in row["held"].items()) or row["label"]
+        lo, hi = row["success_interval"]
+        velocity = row["mean_velocity"]
+        click.echo(f"  {held:<34} {row['walked']:>3}/{row['episodes']:<3}  {lo:>6.2f}-{hi:<6.2f}  {row['falls']:>5}  "
+                   + ("-" if velocity is None else f"{velocity:.4f} m/s"))
+    verdict = ("needs its sensors: it walks with them and not with every input held" if result.needs_sensors else
+               "does not need its sensors" if result.rates[WITH_SENSORS].walks else
+               "does not walk with its sensors, so the ablation says nothing of them")
+    click.echo(f"{label} {verdict}.")
+    click.echo(f"all inputs held, again: {again} {result.fix_input_options()}")
+
+
+# ----------------------------------------------------------------------------- validate
+@click.command()
+@click.argument("run", metavar="RUN", default="best")
+@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
+@click.option("--course", default=None, help="A named course instead of a slope.")
+@click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
+@click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Randomised worlds per hall-of-fame entry, the same worlds for every entry.")
+@click.option("--seed", type=click.IntRange(min=0), default=1000, show_default=True,
+              help="Seed the validation worlds are drawn from: not the run's, nor the one held out for a claim.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+def validate(run, slope, course, duration, episodes, seed, as_json):
+    """Choose a run's gait on longer validation worlds: every hall-of-fame entry, then the one that walks.
+
+    RUN is a run directory or 'best' (the latest run). Writes RUN/validation.json; use the chosen rank
+    with --rank validated (or its number) in simulate, ablate, export and replay."""
+    from symgait.evolution import validate_run
+    from symgait.runs import RunError
+
+    world = _world_config(slope=slope, course=course)
+    _check_duration(duration)
+    if run != "best" and not Path(run).is_dir():
+        raise CLIError(f"{run!r} is not a run directory; give one, or 'best' for the latest run")
+    try:
+        result = validate_run(None if run == "best" else Path(run), world, episodes=episodes,
+                              duration=duration, seed=seed)
+    except RunError as exc:
+        raise CLIError(str(exc)) from None
+    if as_json:
+        _echo_json(result.to_dict())
+        return
+    click.echo(f"{result.run_dir} on {_world_label(world)} ({world.model_version}), {episodes} randomised "
+               f"episodes of {duration:g} s from seed {seed} per hall-of-fame entry:")
+    click.echo(f"  {'rank':>4}  {'fitness':>8}  {'walked':>7}  {'95 % interval':>13}  {'falls':>5}  "
+               f"{'invalid':>7}  mean velocity")
+    for row in result.rows:
+        lo, hi = row["success_interval"]
+        velocity = row["mean_velocity"]
+        mark = "  <- chosen" if row["rank"] == result.chosen else ""
+        click.echo(f"  {row['rank']:>4}  {row['fitness']:>8.4g}  {row['walked']:>3}/{row['episodes']:<3}  "
+                   f"{lo:>6.2f}-{hi:<6.2f}  {row['falls']:>5}  {row['invalid']:>7}  "
+                   + ("-" if velocity is None else f"{velocity:.4f} m/s") + mark)
+    click.echo(f"chosen: rank {result.chosen} (written to {result.run_dir / 'validation.json'}); "
+               f"e.g. symgait simulate --controller {run} --rank validated")
+
+# ----------------------------------------------------------------------------- replay
+@click.command()
+@click.argument("what")
+@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Animation file: .gif or .html (self-contained page).")
+@_rank_option
+@click.option("--slope", type=float, default=0.0, show_default=True)
+@click.option("--course", default=None)
+@click.option("--duration", type=float, default=10.0, show_default=True)
+@click.option("--fps", type=float, default=20.0, show_default=True)
+def replay(what, out_file, rank, slope, course, duration, fps):
+    """Animate a gait (side and front view): best, a run, an exported controller or a gait file."""
+    from symgait.replay import ReplayError, replay as make_replay
+    from symgait.resolve import ResolveError, resolve_controller
+
+    world = _world_config(slope=slope, course=course)
+    _check_duration(duration)
+    if out_file.suffix.lower() not in (".gif", ".html"):
+        raise CLIError(f"--out must end in .gif or .html, got {out_file.name!r}")
+    if out_file.is_dir():
+        raise CLIError(f"--out {out_file} is a directory; give a file name ending in .gif or .html")
+    _writable(out_file.parent, f"--out {out_file}: its directory")
+    try:
+        controller, label = resolve_controller(what, rank=rank)
+        path = make_replay(controller, world, duration, out_file, fps=fps, title=label)
+    except (ResolveError, ReplayError) as exc:
+        raise CLIError(str(exc)) from None
+    click.echo(f"wrote {path}")
