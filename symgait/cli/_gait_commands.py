@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from ._options import (CLIError, _check_duration, _echo_json, _name_values, _rank_option, _slug, _world_config,
-                       _world_label, _world_overrides, _writable)
+from ._options import (CLIError, _check_duration, _echo_json, _ground_options, _name_values, _rank_option, _slug,
+                       _world_config, _world_label, _world_overrides, _writable)
 
 # ----------------------------------------------------------------------------- simulate
 @click.command()
@@ -15,8 +15,7 @@ from ._options import (CLIError, _check_duration, _echo_json, _name_values, _ran
               help="'baseline' (the hand-tuned CPG), cpg-short, cpg-short-fb, an exported controller (.py or .c), "
                    "a gait.json, 'best' or a run directory.")
 @_rank_option
-@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
-@click.option("--course", default=None, help="A named course instead of a slope.")
+@_ground_options
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Directory for the time series CSV and plot (default: runs/simulate/<controller>-<ground>/).")
@@ -101,12 +100,12 @@ def _simulate_rate_output(rate, label, world, written, as_json, extra) -> None:
     for path in written:
         click.echo(f"wrote {path} (episode 1)")
 
+
 # ----------------------------------------------------------------------------- ablate
 @click.command()
 @click.argument("controller_name", metavar="CONTROLLER", default="best")
 @_rank_option
-@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
-@click.option("--course", default=None, help="A named course instead of a slope.")
+@_ground_options
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
 @click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
               help="Randomised episodes per row, the same worlds for every row.")
@@ -161,8 +160,7 @@ def ablate(controller_name, rank, slope, course, duration, episodes, seed, fixed
 # ----------------------------------------------------------------------------- validate
 @click.command()
 @click.argument("run", metavar="RUN", default="best")
-@click.option("--slope", type=float, default=0.0, show_default=True, help="Ground slope in degrees (+ uphill).")
-@click.option("--course", default=None, help="A named course instead of a slope.")
+@_ground_options
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds per episode.")
 @click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
               help="Randomised worlds per hall-of-fame entry, the same worlds for every entry.")
@@ -209,8 +207,7 @@ def validate(run, slope, course, duration, episodes, seed, as_json):
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Animation file: .gif or .html (self-contained page).")
 @_rank_option
-@click.option("--slope", type=float, default=0.0, show_default=True)
-@click.option("--course", default=None)
+@_ground_options
 @click.option("--duration", type=float, default=10.0, show_default=True)
 @click.option("--fps", type=float, default=20.0, show_default=True)
 def replay(what, out_file, rank, slope, course, duration, fps):

@@ -55,6 +55,13 @@ _rank_option = click.option(
          "`symgait validate` chose.")
 
 
+def _ground_options(command):
+    """--slope and --course, the ground of every command that runs a gait."""
+    command = click.option("--course", default=None, help="A named course instead of a slope.")(command)
+    return click.option("--slope", type=float, default=0.0, show_default=True,
+                        help="Ground slope in degrees (+ uphill).")(command)
+
+
 def _world_overrides(path: Path | None) -> dict:
     """The --world file's settings (checked by WorldConfig when the world is made)."""
     if path is None:
