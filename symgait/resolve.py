@@ -36,8 +36,8 @@ def resolve_gait(name: str, *, rank: int | str = 1):
     from symgait.walking import HAND_TUNED, hand_tuned_spec
 
     is_run = name == "best" or Path(name).is_dir()
-    if rank == VALIDATED and not is_run:
-        raise ResolveError(f"--rank {VALIDATED} needs a run ('best' or a run directory), not {name!r}")
+    if rank != 1 and not is_run:  # a rank picks a hall-of-fame entry: only runs have one
+        raise ResolveError(f"--rank {rank} needs a run ('best' or a run directory), not {name!r}")
     if name == "baseline":
         return hand_tuned_spec(name), "baseline CPG"
     if name in HAND_TUNED:
@@ -80,8 +80,8 @@ def resolve_controller(name: str, *, rank: int | str = 1, fixed_inputs: dict[str
         raise ResolveError(f"inputs can be fixed only in formulas, not in exported code ({path.name}): "
                            "name the run, 'best' or a gait or genome .json instead")
     if path.suffix in (".py", ".c"):
-        if rank == VALIDATED:
-            raise ResolveError(f"--rank {VALIDATED} needs a run ('best' or a run directory), not {path.name}")
+        if rank != 1:
+            raise ResolveError(f"--rank {rank} needs a run ('best' or a run directory), not {path.name}")
         if not path.is_file():
             raise ResolveError(f"controller file {path} does not exist")
         from symgait.export import ExportError, load_controller

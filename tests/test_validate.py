@@ -116,6 +116,6 @@ def test_the_commands_take_rank_validated_and_refuse_bad_ranks(tiny_run, tmp_pat
     assert proc.returncode == 0, proc.stderr
     assert f"run_rank{chosen} on flat ground" in proc.stdout
     for args in [("--controller", run, "--rank", "0"), ("--controller", run, "--rank", "first"),
-                 ("--controller", "baseline", "--rank", "validated")]:
+                 ("--controller", "baseline", "--rank", "validated"), ("--controller", "baseline", "--rank", "2")]:
         proc = symgait("simulate", *args, "--duration", "1")
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
