@@ -43,6 +43,8 @@ PDIV_EPS = 1e-6
 
 
 def py_bell(x: float) -> float:
+    if not math.isfinite(x):  # as C's cos(inf) does: NaN, not Python's ValueError
+        return math.nan
     return math.exp(BELL_K * (math.cos(x) - 1.0))
 
 
@@ -61,8 +63,8 @@ class bell(sympy.Function):  # noqa: N801 - SymPy functions are lower case
 
     @classmethod
     def eval(cls, x):
-        if x.is_Number:
-            return sympy.Float(py_bell(float(x)))
+        if x.is_Number or x is sympy.zoo:
+            return sympy.Float(py_bell(float(x))) if x.is_finite else sympy.nan
         if x.could_extract_minus_sign():
             return cls(-x)
         return None

@@ -213,3 +213,13 @@ def test_with_sensory_leaves_the_gait_grammar_divides_by_nothing():
     for seed in range(3):
         assert not uses_pdiv(_genomes_and_offspring(closed, seed, size=40, rounds=3))
     assert uses_pdiv(_genomes_and_offspring(opened, 0, size=40, rounds=3))  # the check sees pdiv where the set has it
+
+
+def test_a_bell_of_an_infinite_phase_is_nan_in_sympy_and_python_as_in_c():
+    """cos(inf) is NaN in C; SymPy and Python must agree rather than raise (hypothesis drew bell(1/0))."""
+    from symgait.operators import bell, py_bell
+
+    for x in (sympy.oo, -sympy.oo, sympy.zoo, sympy.nan):
+        assert bell(x) is sympy.nan
+    assert math.isnan(py_bell(math.inf)) and math.isnan(py_bell(-math.inf)) and math.isnan(py_bell(math.nan))
+    assert py_bell(0.0) == 1.0 and float(bell(sympy.Float(0.5))) == py_bell(0.5)
