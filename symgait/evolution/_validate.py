@@ -107,9 +107,9 @@ def validated_rank(run_dir: Path | None) -> int:
     if not path.is_file():
         raise RunError(f"run {run_dir} has not been validated: run `symgait validate {run_dir}` first")
     data = read_json(path, what="validation file")
-    rows = data.get("rows") if isinstance(data, dict) else None
-    chosen = data.get("chosen_rank") if isinstance(data, dict) else None
-    if (data.get("format") if isinstance(data, dict) else None) != VALIDATION_FORMAT or not isinstance(rows, list) \
+    data = data if isinstance(data, dict) else {}
+    rows, chosen = data.get("rows"), data.get("chosen_rank")
+    if data.get("format") != VALIDATION_FORMAT or not isinstance(rows, list) \
             or isinstance(chosen, bool) or not isinstance(chosen, int) or not 1 <= chosen <= len(rows):
         raise RunError(f"{path} is not a {VALIDATION_FORMAT} file with a chosen rank among its rows; "
                        f"run `symgait validate {run_dir}` again")
