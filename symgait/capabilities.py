@@ -222,12 +222,18 @@ def servo_alone(params=None, *, time_step=0.001) -> list[Check]:
     _, q, _ = _servo_on_arm(params, mass=mass, length=length, gravity=9.81, goal=0.0, steps=3000, time_step=time_step)
     load = mass * 9.81 * length
     sag = abs(float(q[-1]))
-    predicted = load / params.stiffness + params.backlash / 2
+    # Held against gravity the gears' friction at rest helps the motor (holding_stiffness).
+    predicted = load / params.holding_stiffness + params.backlash / 2
     tick = 2 * math.pi / params.encoder_counts
     checks.append(Check("servo alone: stiffness", f"static error holding {load:.3f} N m", math.degrees(sag), "deg",
-                        f"within one encoder tick of load / stiffness + half the backlash = {math.degrees(predicted):.2f} deg "
-                        f"(the duty gain: full duty at {math.degrees(params.full_duty_error_per_p / params.p_gain):.1f} deg)",
-                        abs(sag - predicted) <= tick + 1e-9, {"predicted_deg": math.degrees(predicted)}))
+                        f"within one encoder tick of load / holding stiffness + half the backlash = "
+                        f"{math.degrees(predicted):.2f} deg (the duty gain: full duty at "
+                        f"{math.degrees(params.full_duty_error_per_p / params.p_gain):.1f} deg)",
+                        abs(sag - predicted) <= tick + 1e-9,
+                        {"predicted_deg": math.degrees(predicted),
+                         "without_gear_friction_deg": math.degrees(load / params.stiffness + params.backlash / 2),
+                         "output_stall_torque_nm": params.output_torque(0.0),
+                         "datasheet_stall_torque_nm": params.stall_torque}))
     return checks
 
 

@@ -54,32 +54,58 @@ def _steady_speed(load: float, params: MX28Params = PARAMS) -> float:
     return float(np.mean(speeds))
 
 
-@pytest.mark.parametrize("load", [0.0, 0.5, 1.0, 1.5, 2.0])
-def test_full_duty_runs_on_the_datasheet_torque_speed_line(load):
-    omega = _steady_speed(load)
-    line = PARAMS.stall_torque * (1 - omega / PARAMS.no_load_speed)   # 2.3 N m at stall, 5.24 rad/s no-load
+@pytest.mark.parametrize("params", [PARAMS, MX28Params.v2()], ids=["load-friction", "mx28-motor-2"])
+@pytest.mark.parametrize("share", [0.0, 0.25, 0.5, 0.75, 0.95])
+def test_full_duty_runs_on_the_output_torque_speed_line(params, share):
+    # Driving a load, the servo settles where its output line (the motor's, less the gears' friction)
+    # meets the load; without load friction that line is the datasheet's.
+    load = share * params.output_torque(0.0)
+    omega = _steady_speed(load, params)
     assert omega > 0
-    assert load == pytest.approx(line, abs=0.05 * PARAMS.stall_torque)
+    assert load == pytest.approx(params.output_torque(omega), abs=0.03 * params.stall_torque)
 
 
-def test_the_servo_stalls_at_the_stall_torque():
-    assert abs(_steady_speed(PARAMS.stall_torque + 0.1)) < 0.1 * PARAMS.no_load_speed
-    assert _steady_speed(PARAMS.stall_torque - 0.3) > 0
+def test_without_load_friction_the_output_line_is_the_datasheets():
+    v2 = MX28Params.v2()
+    for omega in (0.5, 2.0, 4.0):
+        datasheet = v2.stall_torque * (1 - omega / v2.no_load_speed)
+        assert v2.output_torque(omega) == pytest.approx(datasheet, abs=v2.coulomb_friction + 0.01)
+
+
+@pytest.mark.parametrize("params", [PARAMS, MX28Params.v2()], ids=["load-friction", "mx28-motor-2"])
+def test_the_servo_stalls_at_its_output_stall_torque(params):
+    stall = params.output_torque(0.0)
+    assert abs(_steady_speed(stall + 0.1, params)) < 0.1 * params.no_load_speed
+    assert _steady_speed(stall - 0.3, params) > 0
+
+
+def test_the_gears_hold_a_static_load_the_motor_alone_would_let_sag():
+    # The load friction helps the motor hold: a static load sags the joint by about
+    # load / holding_stiffness, well under load / stiffness (BAM's MX-64: 1.5 times less).
+    for params in (PARAMS, MX28Params.v2()):
+        sag = _static_sag(0.3, params)
+        expected = 0.3 / params.holding_stiffness + params.backlash / 2
+        assert sag == pytest.approx(expected, abs=2 * 2 * math.pi / params.encoder_counts)
+    assert _static_sag(0.3, PARAMS) < 0.8 * _static_sag(0.3, MX28Params.v2())
+
+
+def _static_sag(load: float, params: MX28Params) -> float:
+    world, skeleton, joint, actuators = _rig(load, params)
+    actuators.set_goal(np.array([0.0]))
+    for _ in range(3000):
+        actuators.apply(skeleton.getPositions())
+        joint.setForce(0, joint.getForce(0) - load)
+        world.step()
+    return -float(skeleton.getPositions()[0])
 
 
 def test_stiffness_near_the_goal_follows_the_p_gain():
-    # Within the linear band a static load L sags the joint by L / stiffness (plus the dead band).
+    # Within the linear band a static load L sags the joint by L / holding stiffness (plus the dead band).
     for p_gain in (32.0, 64.0):
         params = replace(PARAMS, p_gain=p_gain)
-        world, skeleton, joint, actuators = _rig(0.3, params)
-        actuators.set_goal(np.array([0.0]))
-        for _ in range(3000):
-            actuators.apply(skeleton.getPositions())
-            joint.setForce(0, joint.getForce(0) - 0.3)
-            world.step()
-        sag = -float(skeleton.getPositions()[0])
-        expected = 0.3 / params.stiffness + params.backlash / 2
-        assert sag == pytest.approx(expected, abs=2 * math.pi / params.encoder_counts)
+        sag = _static_sag(0.3, params)
+        expected = 0.3 / params.holding_stiffness + params.backlash / 2
+        assert sag == pytest.approx(expected, abs=2 * 2 * math.pi / params.encoder_counts)
 
 
 def test_walking_stays_inside_the_torque_speed_envelope_and_the_old_servo_did_not():
@@ -87,7 +113,7 @@ def test_walking_stays_inside_the_torque_speed_envelope_and_the_old_servo_did_no
     new = run_episode(baseline_controller(), world, 3.0, record=False)
     old = run_episode(baseline_controller(), WorldConfig.legacy(), 3.0, record=False)
     assert new.envelope_fraction == 0.0
-    assert new.peak_power <= PARAMS.stall_torque * PARAMS.no_load_speed / 4 * 1.02
+    assert new.peak_power <= PARAMS.motor_stall_torque * PARAMS.no_load_speed / 4 * 1.02
     assert old.envelope_fraction > 0.01
 
 

@@ -71,15 +71,26 @@ def test_the_factory_gait_steps_at_its_period_within_the_envelope(factory_10mm):
     assert envelope(results).passed
 
 
-@pytest.mark.xfail(strict=True, reason="mx28-motor/2: the factory gait's swing clearance is 8-10 mm, under the "
-                                       "20 mm check (results/model/)")
 def test_the_factory_gait_lifts_its_feet_20_mm(factory_10mm):
     check, _ = factory_10mm
     assert check.detail["up"] == 2 and check.value >= 20.0
+    assert min(check.detail["clearance_per_episode_mm"]) >= 20.0
 
 
-@pytest.mark.xfail(strict=True, reason="mx28-motor/2: stepping in place moves about 60 mm/s, its torso pitched "
-                                       "forward about 4 deg so every foot lands ahead (results/model/)")
+def test_without_the_gears_load_friction_the_soles_stay_lower():
+    """mx28-motor/2 (no load friction): the stance hip and ankle roll sag, the soles rise 8-10 mm."""
+    from symgait.sim import run_episode
+    from symgait.walking import RobotisController, RobotisParams
+
+    gait = RobotisController(RobotisParams().with_values({"x_move": 10.0}))
+    old = run_episode(gait, WorldConfig.mx28_v2(randomization=None), 8.0, seed=0)
+    new = run_episode(gait, WorldConfig(randomization=None), 8.0, seed=0)
+    assert new.swing_clearance >= 0.020 > 0.015 > old.swing_clearance
+
+
+@pytest.mark.xfail(strict=True, reason="mx28-motor/3: stepping in place moves about 26 mm/s (21 without the "
+                                       "gyro balance): each swing foot lands about 7 mm ahead of where it left, "
+                                       "the soles slip under 2 mm/s (results/model/)")
 def test_stepping_in_place_does_not_move():
     check, _ = no_scooting(episodes=1, duration=10.0)
     assert check.passed, check

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from symgait.sim.versions import MODEL_CHOICES
+
 from symgait.runs import EVALUATION_SEED, VALIDATION_SEED
 
 from ._options import (CLIError, _check_duration, _drawn_world, _echo_json, _ground_options, _name_values,
@@ -32,10 +34,12 @@ from ._options import (CLIError, _check_duration, _drawn_world, _echo_json, _gro
               help="Seed the episodes' worlds are drawn from: by default neither a default run's training seed "
                    "nor validate's; a run's own seed is refused.")
 @click.option("--nominal", is_flag=True, help="The nominal world: no randomised friction, masses, servos or posture.")
-@click.option("--model", "sim_model", type=click.Choice(["mx28", "mx28-v1", "velocity-servo"]), default="mx28",
-              show_default=True, help="Simulation model: the MX-28 motor (mx28-motor/2); mx28-v1, the motor model "
-                                      "of runs made from 15 to 21 December 2026 (mx28-motor/1); or the velocity "
-                                      "servos of runs made before (ideal sensors, no latency, nominal world).")
+@click.option("--model", "sim_model", type=click.Choice(list(MODEL_CHOICES)), default="mx28",
+              show_default=True, help="Simulation model: the MX-28 motor with its gears' load friction "
+                                      "(mx28-motor/3); mx28-v2, without it (mx28-motor/2, runs of 21 December "
+                                      "2026); mx28-v1, the motor model of runs made from 15 to 21 December 2026 "
+                                      "(mx28-motor/1); or the velocity servos of runs made before (ideal sensors, "
+                                      "no latency, nominal world).")
 @click.option("--world", "world_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A JSON object of world settings (symgait.sim.WorldConfig fields: friction, latency, "
                    "mx28, sensors, randomization, ...), e.g. {\"sensors\": {\"gyro_noise\": 0.02}}.")

@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from symgait.paths import OutputDirError, check_output_dir
+from symgait.sim.versions import MODEL_CHOICES
 
 
 EXIT_USAGE = 2
@@ -87,7 +88,7 @@ def _world_config(*, slope: float, course: str | None, nominal: bool = False, si
         raise CLIError(f"unknown course {course!r}; choose from {', '.join(sorted(COURSES))}")
     if course is not None and slope != 0.0:
         raise CLIError("give either --slope or --course, not both")
-    base = {"velocity-servo": WorldConfig.legacy, "mx28-v1": WorldConfig.mx28_v1}.get(sim_model, WorldConfig)()
+    base = WorldConfig.for_model(MODEL_CHOICES[sim_model])
     data = {**base.to_dict(), **(overrides or {}), "slope_deg": slope, "course": course}
     if nominal:
         data["randomization"] = None

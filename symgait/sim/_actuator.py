@@ -49,7 +49,10 @@ _clip = np._core.umath.clip if hasattr(np, "_core") else np.core.umath.clip  # t
 from ._kernel import ServoState, servo_functions, stepper_function
 from ._params import check_numbers, sources
 
-__all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators", "add_armature"]
+__all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators", "add_armature",
+           "LOAD_FRICTION_JOINTS"]
+
+LOAD_FRICTION_JOINTS = ("legs", "all", "none")
 
 
 def _src(text: str):
@@ -102,16 +105,41 @@ class MX28Params:
                   "a dead band of half of it on the position error"})
     encoder_counts: int = field(default=4096, metadata={
         "source": "ROBOTIS e-manual: 12-bit absolute encoder, 4096 counts per turn (0.088 deg)"})
+    motor_torque_factor: float = field(default=0.6914 / 0.4108, metadata={
+        "source": "BAM, params/mx64/m6.json against m1.json: kt / R 1.6017 / 2.3164 = 0.6914 N m/V with its "
+                  "gear train's load-dependent friction (m6) against 1.6225 / 3.9494 = 0.4108 without (m1), "
+                  "fitted on the same recordings: modelled with the gears' losses, the motor behind them must "
+                  "be 1.68 times as strong to give the same output. Assumption: the MX-28's gear train loses "
+                  "as the MX-64's does, so the motor's line (stall torque and back-EMF slope; its no-load "
+                  "speed stays) is the datasheet's times 1.68 wherever the load friction acts. Model "
+                  "mx28-motor/2: 1, no load friction"})
+    load_friction: float = field(default=0.3115, metadata={
+        "source": "BAM, params/mx64/m6.json: load_friction_motor 0.3115, the gear train's friction per N m "
+                  "of motor torque at any speed (its external-load coefficient there is 2e-8: none)"})
+    load_friction_stribeck: float = field(default=0.1877, metadata={
+        "source": "BAM, params/mx64/m6.json: load_friction_motor_stribeck 0.1877, the part of it that acts "
+                  "at low speed (times exp(-(|omega| / stribeck_speed)^stribeck_exponent))"})
+    stribeck_speed: float = field(default=2.575, metadata={
+        "source": "BAM, params/mx64/m6.json: dtheta_stribeck 2.575 rad/s"})
+    stribeck_exponent: float = field(default=0.841, metadata={
+        "source": "BAM, params/mx64/m6.json: alpha 0.841"})
+    load_friction_joints: str = field(default="legs", metadata={
+        "source": "modelling choice: the load friction on the 12 leg joints ('legs'), every joint ('all') or "
+                  "none ('none', model mx28-motor/2). It is proportional to the motor's torque: the arms and "
+                  "head carry under 0.2 N m, where it moves a joint by under 0.3 deg, and each joint it acts "
+                  "on is a DART friction constraint costing about 3 % of a physics step (measured)"})
     implicit_damping: bool = field(default=False, metadata={
         "source": "modelling choice: the back-EMF and viscous terms as DART's implicit joint damping "
                   "(True, model mx28-motor/1) or in the law (False); see the module docstring"})
 
     def __post_init__(self):
         check_numbers(self, positive=("supply_voltage", "stall_torque", "no_load_speed", "p_gain",
-                                      "full_duty_error_per_p", "friction_smoothing"),
+                                      "full_duty_error_per_p", "friction_smoothing", "motor_torque_factor",
+                                      "stribeck_speed", "stribeck_exponent"),
                       nonnegative=("viscous_friction", "coulomb_friction", "backlash", "encoder_counts",
-                                   "armature"),
-                      whole=("encoder_counts",), flags=("implicit_damping",))
+                                   "armature", "load_friction", "load_friction_stribeck"),
+                      whole=("encoder_counts",), flags=("implicit_damping",),
+                      choices={"load_friction_joints": LOAD_FRICTION_JOINTS})
         if not self.implicit_damping and self.armature <= 0:
             raise ValueError("MX28Params.armature must be > 0 with the damping in the law (the explicit "
                              "speed terms need the rotor's inertia to be stable); give armature > 0")
@@ -120,9 +148,26 @@ class MX28Params:
     def v1(cls, **changes) -> "MX28Params":
         """The parameters of model mx28-motor/1 (11.1 V, full duty at 9.4 deg, no armature, DART damping)."""
         base = dict(supply_voltage=11.1, stall_torque=2.3, no_load_speed=50 * 2 * math.pi / 60,
-                    full_duty_error_per_p=1024 * math.radians(18.8 / 64), armature=0.0, implicit_damping=True)
+                    full_duty_error_per_p=1024 * math.radians(18.8 / 64), armature=0.0, implicit_damping=True,
+                    motor_torque_factor=1.0, load_friction_joints="none")
         base.update(changes)
         return cls(**base)
+
+    @classmethod
+    def v2(cls, **changes) -> "MX28Params":
+        """The parameters of model mx28-motor/2 (no load-dependent gear friction, the datasheet's motor)."""
+        base = dict(motor_torque_factor=1.0, load_friction_joints="none")
+        base.update(changes)
+        return cls(**base)
+
+    @property
+    def load_friction_on(self) -> bool:
+        return self.load_friction_joints != "none"
+
+    @property
+    def motor_stall_torque(self) -> float:
+        """N m: the motor's stall torque behind the gears (the datasheet's where no load friction acts)."""
+        return self.stall_torque * (self.motor_torque_factor if self.load_friction_on else 1.0)
 
     @property
     def position_gain(self) -> float:
@@ -131,13 +176,30 @@ class MX28Params:
 
     @property
     def stiffness(self) -> float:
-        """N m/rad near the goal: how far a loaded joint sags (1 N m sags 1 / stiffness rad)."""
-        return self.stall_torque * self.position_gain
+        """N m/rad near the goal: the motor's torque per radian of error."""
+        return self.motor_stall_torque * self.position_gain
+
+    @property
+    def holding_stiffness(self) -> float:
+        """N m/rad a joint holds a static load with, the gears' friction at rest helping the motor (1 N m
+        sags 1 / holding_stiffness rad; the stiffness where no load friction acts)."""
+        help_ = self.load_friction + self.load_friction_stribeck if self.load_friction_on else 0.0
+        return self.stiffness * (1.0 + help_)
+
+    def output_torque(self, omega: float, duty: float = 1.0) -> float:
+        """N m the servo gives at its output, driving at speed omega >= 0 with this duty: the motor's
+        torque less the gears' load friction, viscous and Coulomb friction (at full duty and omega 0,
+        the stall torque the servo lifts a load with)."""
+        motor = self.motor_stall_torque * (duty - omega / self.no_load_speed)
+        low = math.exp(-((omega / self.stribeck_speed) ** self.stribeck_exponent))
+        loss = (self.load_friction + self.load_friction_stribeck * low) if self.load_friction_on else 0.0
+        return motor * (1.0 - loss) - self.viscous_friction * omega - self.coulomb_friction * min(
+            1.0, omega / self.friction_smoothing)
 
     @property
     def back_emf_damping(self) -> float:
-        """N m s/rad: the slope of the torque-speed line."""
-        return self.stall_torque / self.no_load_speed
+        """N m s/rad: the slope of the motor's torque-speed line."""
+        return self.motor_stall_torque / self.no_load_speed
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -158,14 +220,16 @@ class MX28Actuators:
 
     name = "mx28"
 
-    def __init__(self, skeleton, dofs, params: MX28Params, *, strength=1.0, coulomb_scale=1.0, compiled=True):
+    def __init__(self, skeleton, dofs, params: MX28Params, *, strength=1.0, coulomb_scale=1.0, compiled=True,
+                 load_friction_dofs=None):
         self._skeleton = skeleton
         self._compiled = compiled
         n = skeleton.getNumDofs()
         self.dofs = np.asarray(dofs, dtype=np.intp)
         self.params = params
         stall = np.zeros(n)
-        stall[self.dofs] = params.stall_torque * np.broadcast_to(np.asarray(strength, dtype=float), self.dofs.shape)
+        stall[self.dofs] = params.motor_stall_torque * np.broadcast_to(np.asarray(strength, dtype=float),
+                                                                       self.dofs.shape)
         self._stall = stall
         self.stall = stall              # per DOF (N m): each servo's own torque-speed line
         self.no_load_speed = params.no_load_speed
@@ -195,6 +259,17 @@ class MX28Actuators:
         self._goal = np.zeros(n)
         self._omega = np.zeros(n)    # the velocities the compiled law reads
         self.duty = self._error      # the duty of every joint after apply() (a view, reused)
+        # The gears' load friction (a DART joint friction constraint, set before every step from the
+        # motor's torque): on load_friction_dofs (default: every servo DOF) unless the model has none.
+        chosen = self.dofs if load_friction_dofs is None else np.asarray(load_friction_dofs, dtype=np.intp)
+        self.friction_dofs = chosen if params.load_friction_on else np.zeros(0, dtype=np.intp)
+        self._load_friction, self._load_friction_low = np.zeros(n), np.zeros(n)
+        self._load_friction[self.friction_dofs] = params.load_friction
+        self._load_friction_low[self.friction_dofs] = params.load_friction_stribeck
+        self._inv_stribeck_speed = 1.0 / params.stribeck_speed
+        self._stribeck_exponent = params.stribeck_exponent
+        self.budget = np.zeros(n)       # N m: the friction the gears can give this step, per DOF
+        self._friction_setters = [skeleton.getDof(int(i)).setCoulombFriction for i in self.friction_dofs]
         for i in self.dofs:
             dof = skeleton.getDof(int(i))
             joint = _joint_of_dof(skeleton, int(i))
@@ -241,6 +316,24 @@ class MX28Actuators:
         force -= self._speed_force
         self.omega = omega
         self._skeleton.setForces(force)
+        if len(self.friction_dofs):
+            self._load_budget(omega)
+            self._set_friction()
+
+    def _load_budget(self, omega) -> None:
+        """BAM's load friction: (mu + mu_low exp(-(|omega| / omega_s)^alpha)) |motor torque|, in Python
+        floats (libm's exp and pow, as the compiled law calls them: the same bits)."""
+        stall, duty, budget, omega0 = self._stall, self.duty, self.budget, self.no_load_speed
+        inv_speed, alpha = self._inv_stribeck_speed, self._stribeck_exponent
+        for j in self.friction_dofs.tolist():
+            w = float(omega[j])
+            low = math.exp(-((abs(w) * inv_speed) ** alpha))
+            budget[j] = (self._load_friction[j] + self._load_friction_low[j] * low) * abs(
+                stall[j] * (float(duty[j]) - w / omega0))
+
+    def _set_friction(self) -> None:
+        for set_friction, value in zip(self._friction_setters, self.budget[self.friction_dofs].tolist()):
+            set_friction(value)
 
     def after_step(self) -> None:
         pass
@@ -263,10 +356,14 @@ class MX28Actuators:
         omega = self._omega
         velocities, set_forces, force = self._skeleton.getVelocities, self._skeleton.setForces, self.force
 
+        set_friction = self._set_friction if len(self.friction_dofs) else None
+
         def before(i, _keep=period):   # the period closure keeps the state's buffers alive
             omega[:] = velocities()
             apply_row(pointer, i)
             set_forces(force)
+            if set_friction is not None:
+                set_friction()
         return before, None, period
 
     def stepper(self, q_log: np.ndarray, force_log: np.ndarray, duty_log: np.ndarray, dt: float, *, step,
@@ -286,6 +383,12 @@ class MX28Actuators:
                                    q_log, step, sample, mask)
         pointer, period = self._compiled_state(q_log, force_log, duty_log, dt)
         skeleton, force = self._skeleton, self.force
+        if len(self.friction_dofs):      # the law wrote the budget: the gears' friction before the step
+            set_friction, world_step = self._set_friction, step
+
+            def step():
+                set_friction()
+                world_step()
         args = (skeleton.getPositions, skeleton.getVelocities, skeleton.setForces, force, step)
         sample, mask_pointer = (None, None) if sample is None else (sample, mask.ctypes.data)
 
@@ -309,7 +412,10 @@ class MX28Actuators:
             force_log=force_log.ctypes.data, duty_log=duty_log.ctypes.data, damping=self.damping.ctypes.data,
             no_load_speed=self.no_load_speed, scratch=scratch.ctypes.data,
             law_damping=self._law_damping.ctypes.data, omega_log=omega_log.ctypes.data,
-            law_speed=int(self.explicit))
+            law_speed=int(self.explicit), load_friction=self._load_friction.ctypes.data,
+            load_friction_low=self._load_friction_low.ctypes.data, budget=self.budget.ctypes.data,
+            inv_stribeck_speed=self._inv_stribeck_speed, stribeck_exponent=self._stribeck_exponent,
+            load_on=int(len(self.friction_dofs) > 0))
         keep = (state, omega, scratch, omega_log, q_log, force_log, duty_log)   # the state holds their addresses
         pointer, out_pointer, steps = ctypes.addressof(state), out.ctypes.data, force_log.shape[0]
 
@@ -461,8 +567,14 @@ ACTUATOR_MODELS = ("mx28", "velocity-servo")
 def make_actuators(config, model, *, strength=1.0, coulomb_scale=1.0):
     """The actuator model a WorldConfig names, on a loaded RobotModel."""
     if config.actuator == "mx28":
+        from symgait.robot import JOINT_NAMES, LEG_DOFS, SIDES, leg_joint
+
+        legs = {leg_joint(dof, side) for dof in LEG_DOFS for side in SIDES}
+        chosen = None if config.mx28.load_friction_joints == "all" else [
+            dof for name, dof in zip(JOINT_NAMES, model.dof_of_joint) if name in legs]
         return MX28Actuators(model.skeleton, model.dof_of_joint, config.mx28, strength=strength,
-                             coulomb_scale=coulomb_scale, compiled=config.fidelity != "reference")
+                             coulomb_scale=coulomb_scale, compiled=config.fidelity != "reference",
+                             load_friction_dofs=chosen)
     from symgait.robot import EFFORT
 
     return VelocityServos(model.skeleton, model.dof_of_joint, kp=config.kp,

@@ -35,7 +35,9 @@ class ServoState(ctypes.Structure):
                 ("coulomb", _ptr), ("half_play", _c_double), ("res", _c_double), ("inv_res", _c_double),
                 ("inv_omega_s", _c_double), ("force", _ptr), ("duty", _ptr), ("q_log", _ptr),
                 ("force_log", _ptr), ("duty_log", _ptr), ("damping", _ptr), ("no_load_speed", _c_double),
-                ("scratch", _ptr), ("law_damping", _ptr), ("omega_log", _ptr), ("law_speed", _c_long)]
+                ("scratch", _ptr), ("law_damping", _ptr), ("omega_log", _ptr), ("law_speed", _c_long),
+                ("load_friction", _ptr), ("load_friction_low", _ptr), ("budget", _ptr),
+                ("inv_stribeck_speed", _c_double), ("stribeck_exponent", _c_double), ("load_on", _c_long)]
 
 
 _functions = None

@@ -15,12 +15,17 @@ from symgait.quoting import quoted
 __all__ = ["check_numbers", "sources"]
 
 
-def check_numbers(table, *, positive=(), nonnegative=(), whole=(), flags=()) -> None:
+def check_numbers(table, *, positive=(), nonnegative=(), whole=(), flags=(), choices=None) -> None:
     """Every field finite; those named ``positive`` > 0, ``nonnegative`` >= 0, ``whole`` integral;
-    those named ``flags`` true or false."""
+    those named ``flags`` true or false; those in ``choices`` (name -> allowed values) one of theirs."""
     kind = type(table).__name__
+    choices = choices or {}
     for f in fields(table):
         value = getattr(table, f.name)
+        if f.name in choices:
+            if value not in choices[f.name]:
+                raise ValueError(f"{kind}.{f.name} must be one of {', '.join(choices[f.name])}, got {quoted(value)}")
+            continue
         if f.name in flags:
             if not isinstance(value, bool):
                 raise ValueError(f"{kind}.{f.name} must be true or false, got {value!r}")

@@ -38,6 +38,12 @@ void mx28_apply_row(const mx28_servo *s, long row) {
         omega_log[j] = s->omega[j];
         s->force[j] = force_log[j] = force;
         s->duty[j] = duty_log[j] = duty;
+        if (s->load_on && (s->load_friction[j] != 0.0 || s->load_friction_low[j] != 0.0)) {
+            double w = s->omega[j];
+            double low = exp(-pow(fabs(w) * s->inv_stribeck_speed, s->stribeck_exponent));
+            s->budget[j] = (s->load_friction[j] + s->load_friction_low[j] * low)
+                           * fabs(s->stall[j] * (duty - w / s->no_load_speed));
+        }
     }
 }
 

@@ -24,6 +24,12 @@ typedef struct {
     const double *law_damping;  /* N m s/rad per DOF */
     double *omega_log;          /* rows x n: the velocities each step's law read */
     long law_speed;             /* 1: the torque-speed check at the law's speed, 0: at DART's end speed */
+    /* the gears' load-dependent friction (model mx28-motor/3): DART joint friction set from budget */
+    const double *load_friction;      /* per N m of motor torque, at any speed (0 where none acts) */
+    const double *load_friction_low;  /* per N m of motor torque, the low-speed (Stribeck) part */
+    double *budget;                   /* out (n): N m of friction the gears can give this step */
+    double inv_stribeck_speed, stribeck_exponent;
+    long load_on;                     /* 1: compute the budget */
 } mx28_servo;
 
 void mx28_apply_row(const mx28_servo *s, long row);

@@ -23,7 +23,7 @@ from ._actuator import ACTUATOR_MODELS, MX28Params
 from ._randomize import Randomization
 from ._model import reduce_collision
 from ._sensing import SensorParams
-from .versions import MX28_V1_MODEL, model_version
+from .versions import LEGACY_MODEL, MX28_V1_MODEL, MX28_V2_MODEL, model_version
 
 __all__ = ["WorldConfig", "Course", "COURSES", "Terrain", "terrain_of", "build_world", "ConfigError",
            "GROUND_NAME", "MAX_SLOPE_DEG", "FIDELITIES"]
@@ -129,9 +129,23 @@ class WorldConfig:
         base.update(changes)
         return cls(**base)
 
+    @classmethod
+    def mx28_v2(cls, **changes) -> "WorldConfig":
+        """Model mx28-motor/2: the MX-28 motor without its gears' load-dependent friction
+        (``MX28Params.v2()``), the model of runs made on 21 December 2026."""
+        base = dict(mx28=MX28Params.v2())
+        base.update(changes)
+        return cls(**base)
+
+    @classmethod
+    def for_model(cls, version: str, **changes) -> "WorldConfig":
+        """The world of a model version (``symgait.sim.versions``), e.g. the one a run was scored by."""
+        make = {LEGACY_MODEL: cls.legacy, MX28_V1_MODEL: cls.mx28_v1, MX28_V2_MODEL: cls.mx28_v2}.get(version, cls)
+        return make(**changes)
+
     @property
     def model_version(self) -> str:
-        return model_version(self.actuator, self.mx28.implicit_damping)
+        return model_version(self.actuator, self.mx28.implicit_damping, self.mx28.load_friction_on)
 
     def __post_init__(self):
         if self.actuator not in ACTUATOR_MODELS:
@@ -213,8 +227,9 @@ class WorldConfig:
         values = {k: v for k, v in data.items() if k in known}
         try:
             if isinstance(values.get("mx28"), dict):
-                # A world saved by mx28-motor/1 lacks the fields added since: its own defaults fill them.
-                make = MX28Params.v1 if data.get("model_version") == MX28_V1_MODEL else MX28Params
+                # A world saved by an older model lacks the fields added since: its own defaults fill them.
+                make = {MX28_V1_MODEL: MX28Params.v1, MX28_V2_MODEL: MX28Params.v2}.get(data.get("model_version"),
+                                                                                       MX28Params)
                 values["mx28"] = make(**values["mx28"])
             if isinstance(values.get("sensors"), dict):
                 values["sensors"] = SensorParams(**values["sensors"])

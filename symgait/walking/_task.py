@@ -67,7 +67,7 @@ from symgait.walking._gait import INPUT_SYMBOLS, GaitSpec
 from symgait.walking._termination import EarlyStop
 from symgait.quoting import quoted
 from symgait.robot import LEG_DOFS
-from symgait.sim.versions import CURRENT_MODEL, LEGACY_MODEL, MX28_V1_MODEL, SIM_MODEL_NAMES as _NAMES
+from symgait.sim.versions import CURRENT_MODEL, LEGACY_MODEL, SIM_MODEL_NAMES as _NAMES
 from symgait.walking._inputs import FEEDBACK_INPUTS
 from symgait.walking._terrain import check_terrain_and_pushes, with_task_worlds
 
@@ -237,7 +237,8 @@ class WalkTask:
         """The WorldConfig of every condition (imports the simulation only here)."""
         from symgait.sim import WorldConfig
 
-        make = {LEGACY_SIM_MODEL: WorldConfig.legacy, MX28_V1_MODEL: WorldConfig.mx28_v1}.get(self.sim_model, WorldConfig)
+        def make(**changes):
+            return WorldConfig.for_model(self.sim_model, **changes)
         configs = [make(slope_deg=s) for s in self.slopes]
         if self.course is not None:
             configs.append(make(course=self.course))
