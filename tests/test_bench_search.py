@@ -180,8 +180,9 @@ def test_every_run_keeps_its_start_and_chooses_its_final_gait_on_worlds_of_the_c
         assert all(row["episodes"] == config.choice_episodes for row in rows)
         assert run["chosen_rank"] == choose_rank(rows)
         start = gait_from_dict(json.loads(json.dumps(run["gait"]))) if run["chosen_rank"] == len(rows) else None
-        if start is not None:
-            assert start.formulas == baseline_spec().formulas
+        if start is not None:   # the run file keeps each constant to the digits it prints
+            assert {k: str(v) for k, v in start.formulas.items()} == {
+                k: str(v) for k, v in baseline_spec().formulas.items()}
     for run in (r for r in tiny["runs"] if r["method"] == "cma-cpg"):
         # the start was scored (its training fitness recomputed here) and stands among the candidates
         task = cma_task(config, run["seed"])

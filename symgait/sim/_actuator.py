@@ -7,10 +7,21 @@ Per joint, every physics step (the servo's own loop, faster than the host's 8 ms
     u      = clip(Kp_eff * e, -1, 1)                      P-only position loop -> PWM duty, saturating
     tau    = strength * tau_stall * (u - omega / omega_0) - b * omega - tau_c * sat(omega / omega_s)
 
-so the torque at the speed the servo measures is never above the 12 V torque-speed line
+so the torque at the speed the servo measures is never above the motor's torque-speed line
 ``tau_stall (1 - |omega| / omega_0)`` when driving (by construction: |u| <= 1), and a motor driven
 backwards brakes with more, as a DC motor does. The motor's rotor, geared 193:1, adds its reflected
 inertia (``armature``) to every joint.
+
+The gear train (model ``mx28-motor/3``): its friction grows with the torque it carries. BAM's model m6,
+identified on the MX-64 (the MX-28's sibling), gives the friction the gears can give at each step as
+``(mu + mu_low exp(-(|omega| / omega_st)^alpha)) |tau_motor|``; it is DART's joint Coulomb friction, set
+before every step, which DART solves with the contacts as a constraint: a joint does not move until the
+net torque exceeds it. Driving, it takes a third to a half of the motor's torque; held against a load, it
+helps the motor. So a geared servo lifts less than it holds, as the real one does, and the motor behind
+the gears is stronger than the datasheet's line (``motor_torque_factor``, BAM's m6 over its lossless m1):
+the servo lifts 2.1 N m (84 % of the datasheet's 2.5; BAM's lossless fit of the MX-64 gives 82 % of its
+datasheet's) and holds 6.3 N m. Without it (``mx28-motor/2``) a stance hip and ankle roll sagged 9 and 6 deg
+in single support and the factory gait's soles rose 8-10 mm of its 40; with it they rise 23-25 mm.
 
 Why DART FORCE actuators and not SERVO: a SERVO joint is a velocity constraint whose force is capped
 by a constant, so its torque limit cannot fall with speed (that model gave 2.5 N m at any speed, and
