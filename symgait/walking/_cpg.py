@@ -107,12 +107,18 @@ BASELINE = CPGParams(
     stride_duration=1.543,
     crouch=0.4781138475283504,
     lean=0.35284234682827914,
-    balance=0.16040135805577227,
-    flexion=0.32246911893232677,
+    balance=0.2,
+    flexion=0.7,
     flexion_phase=1.7843887661975992,
     compass=0.1937904199353007,
     compass_phase=1.766744592915941,
 )
+# Re-tuned on mx28-motor/3 so that it steps (results/cpg_tuning/README.md): with the gears' load friction the
+# crouch holds, but at flexion 0.322 and sway 0.160 (the mx28-motor/1 values below) the soles rose 3 mm and
+# slid (duty factor 0.98). A grid over flexion (0.5-0.8) and sway (0.16-0.24) on 3 worlds of 20 s of the
+# tuning seed 12 (grid_stepping.py, grid_8d31b9d.jsonl) chose the point that walked the most worlds by the
+# criterion, then the fastest: flexion 0.7 rad (soles 19 mm up; 0.5 lifts them 6-8 mm, under the
+# criterion's 10) and sway 0.2 rad (0.24 turned over 20 deg in one world of three); the other five kept.
 
 
 def baseline_spec(params: CPGParams = BASELINE, *, name: str = "baseline") -> GaitSpec:
