@@ -23,24 +23,30 @@ def flat_walks():
 
 
 def test_stays_up_in_9_of_10_randomised_30_s_episodes_at_3_cm_per_s_within_the_line(flat_walks):
-    # The held-out worlds of seed 0 (no tuning stage saw them), on mx28-motor/2.
+    # Worlds of seed 0 (no tuning stage saw them), on mx28-motor/3.
     up = [r for r in flat_walks.results if r.invalid is None and not r.fell and r.velocity >= 0.03]
     assert len(up) >= 9, [(r.fell, r.velocity) for r in flat_walks.results]
     assert all(r.envelope_fraction == 0.0 for r in flat_walks.results)
 
 
-def test_it_shuffles_so_the_walking_criterion_says_it_does_not_step(flat_walks):
-    # Tuned on mx28-motor/1 (results/archive/mx28-motor-1/cpg_tuning/), it slides its soles: the
-    # criterion fails it on stepping (touchdowns, clearance, duty factor), not on falls or speed.
-    stepping = {"steps", "swing clearance", "duty factor", "alternation"}
-    assert all(v.failed in stepping for r, v in zip(flat_walks.results, flat_walks.verdicts) if not r.fell)
-    assert max(r.timeseries[["clear_l", "clear_r"]].to_numpy().max() for r in flat_walks.results) < 0.02
+def test_it_steps_its_soles_up_at_its_stride(flat_walks):
+    # Re-tuned on mx28-motor/3 (results/cpg_tuning/README.md): in every world it stays up in, it lifts its
+    # soles, steps at its 1.543 s stride and spends under 85 % of it on both feet.
+    for r in flat_walks.results:
+        if not r.fell:
+            assert r.swing_clearance >= 0.010 and r.duty_factor <= 0.85
+            assert r.stride_duration == pytest.approx(1.543, rel=0.1)
 
 
-@pytest.mark.xfail(strict=True, reason="the CPG is not yet re-tuned to step on mx28-motor/2 "
-                                       "(results/cpg_tuning/tune_stepping.py)")
 def test_walks_by_the_criterion_in_9_of_10_worlds(flat_walks):
     assert flat_walks.successes >= 9
+
+
+def test_the_cpg_tuned_on_the_previous_model_slides_its_soles():
+    """Flexion 0.322 and sway 0.160 (the mx28-motor/1 tuning): soles 3 mm up, so the check can fail."""
+    r = run_episode(baseline_controller(BASELINE.replace(flexion=0.32246911893232677, balance=0.16040135805577227)),
+                    WorldConfig(), 12.0, seed=0)
+    assert not r.fell and (r.swing_clearance or 0.0) < 0.010
 
 
 @pytest.fixture(scope="module")
