@@ -81,12 +81,12 @@ def test_the_servo_stalls_at_its_output_stall_torque(params):
 
 def test_the_gears_hold_a_static_load_the_motor_alone_would_let_sag():
     # The load friction helps the motor hold: a static load sags the joint by about
-    # load / holding_stiffness, well under load / stiffness (BAM's MX-64: 1.5 times less).
-    for params in (PARAMS, MX28Params.v2()):
-        sag = _static_sag(0.3, params)
-        expected = 0.3 / params.holding_stiffness + params.backlash / 2
-        assert sag == pytest.approx(expected, abs=2 * 2 * math.pi / params.encoder_counts)
-    assert _static_sag(0.3, PARAMS) < 0.8 * _static_sag(0.3, MX28Params.v2())
+    # load / holding_stiffness (the P-gain test below checks that), well under what the same servo
+    # without load friction sags (BAM's MX-64: 1.5 times less).
+    v2 = MX28Params.v2()
+    sag_v2 = _static_sag(0.3, v2)
+    assert sag_v2 == pytest.approx(0.3 / v2.holding_stiffness + v2.backlash / 2, abs=2 * 2 * math.pi / v2.encoder_counts)
+    assert _static_sag(0.3, PARAMS) < 0.8 * sag_v2
 
 
 def _static_sag(load: float, params: MX28Params) -> float:
@@ -270,6 +270,18 @@ def test_world_settings_round_trip_through_json():
     assert WorldConfig.from_dict(WorldConfig.legacy().to_dict()) == WorldConfig.legacy()
     assert config.model_version != WorldConfig.legacy().model_version
     assert N_JOINTS == 20
+
+
+@pytest.mark.parametrize("old", [WorldConfig.mx28_v1, WorldConfig.mx28_v2], ids=["mx28-motor-1", "mx28-motor-2"])
+def test_a_world_saved_by_an_older_model_loads_as_that_model(old):
+    """Its saved MX-28 table lacks the gears' load-friction fields: its own model's values fill them."""
+    saved = old().to_dict()
+    for name in ("motor_torque_factor", "load_friction", "load_friction_stribeck", "stribeck_speed",
+                 "stribeck_exponent", "load_friction_joints"):
+        del saved["mx28"][name]
+    loaded = WorldConfig.from_dict(saved)
+    assert loaded == old() and loaded.model_version == old().model_version != WorldConfig().model_version
+    assert not loaded.mx28.load_friction_on and WorldConfig().mx28.load_friction_on
 
 
 # The compiled servo law (sim/_servo.c) against the numpy one, on the same skeleton state.

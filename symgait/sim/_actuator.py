@@ -59,6 +59,7 @@ _clip = np._core.umath.clip if hasattr(np, "_core") else np.core.umath.clip  # t
 
 from ._kernel import ServoState, servo_functions, stepper_function
 from ._params import check_numbers, sources
+from .versions import MX28_V1_MODEL, MX28_V2_MODEL
 
 __all__ = ["MX28Params", "MX28Actuators", "VelocityServos", "ACTUATOR_MODELS", "make_actuators", "add_armature",
            "LOAD_FRICTION_JOINTS"]
@@ -171,6 +172,13 @@ class MX28Params:
         base.update(changes)
         return cls(**base)
 
+    @classmethod
+    def for_model(cls, version: str, **changes) -> "MX28Params":
+        """The parameters of an MX-28 model version (``symgait.sim.versions``); the current one's for any
+        other name. A table saved by an older model lacks the fields added since: its own defaults fill them."""
+        make = {MX28_V1_MODEL: cls.v1, MX28_V2_MODEL: cls.v2}.get(version, cls)
+        return make(**changes)
+
     @property
     def load_friction_on(self) -> bool:
         return self.load_friction_joints != "none"
@@ -280,7 +288,7 @@ class MX28Actuators:
         self._inv_stribeck_speed = 1.0 / params.stribeck_speed
         self._stribeck_exponent = params.stribeck_exponent
         self.budget = np.zeros(n)       # N m: the friction the gears can give this step, per DOF
-        self._friction_setters = [skeleton.getDof(int(i)).setCoulombFriction for i in self.friction_dofs]
+        self._friction_setters = [(skeleton.getDof(i).setCoulombFriction, i) for i in self.friction_dofs.tolist()]
         for i in self.dofs:
             dof = skeleton.getDof(int(i))
             joint = _joint_of_dof(skeleton, int(i))
@@ -343,8 +351,9 @@ class MX28Actuators:
                 stall[j] * (float(duty[j]) - w / omega0))
 
     def _set_friction(self) -> None:
-        for set_friction, value in zip(self._friction_setters, self.budget[self.friction_dofs].tolist()):
-            set_friction(value)
+        budget = self.budget.tolist()   # once per physics step: plain floats, no index array
+        for set_friction, j in self._friction_setters:
+            set_friction(budget[j])
 
     def after_step(self) -> None:
         pass

@@ -125,23 +125,20 @@ class WorldConfig:
     def mx28_v1(cls, **changes) -> "WorldConfig":
         """The model runs made from 15 to 21 December 2026 were scored by (mx28-motor/1): the MX-28 at
         11.1 V with its speed terms as DART's implicit damping (``MX28Params.v1()``)."""
-        base = dict(mx28=MX28Params.v1())
-        base.update(changes)
-        return cls(**base)
+        return cls.for_model(MX28_V1_MODEL, **changes)
 
     @classmethod
     def mx28_v2(cls, **changes) -> "WorldConfig":
         """Model mx28-motor/2: the MX-28 motor without its gears' load-dependent friction
         (``MX28Params.v2()``), the model of runs made on 21 December 2026."""
-        base = dict(mx28=MX28Params.v2())
-        base.update(changes)
-        return cls(**base)
+        return cls.for_model(MX28_V2_MODEL, **changes)
 
     @classmethod
     def for_model(cls, version: str, **changes) -> "WorldConfig":
         """The world of a model version (``symgait.sim.versions``), e.g. the one a run was scored by."""
-        make = {LEGACY_MODEL: cls.legacy, MX28_V1_MODEL: cls.mx28_v1, MX28_V2_MODEL: cls.mx28_v2}.get(version, cls)
-        return make(**changes)
+        if version == LEGACY_MODEL:
+            return cls.legacy(**changes)
+        return cls(**{"mx28": MX28Params.for_model(version), **changes})
 
     @property
     def model_version(self) -> str:
@@ -227,10 +224,7 @@ class WorldConfig:
         values = {k: v for k, v in data.items() if k in known}
         try:
             if isinstance(values.get("mx28"), dict):
-                # A world saved by an older model lacks the fields added since: its own defaults fill them.
-                make = {MX28_V1_MODEL: MX28Params.v1, MX28_V2_MODEL: MX28Params.v2}.get(data.get("model_version"),
-                                                                                       MX28Params)
-                values["mx28"] = make(**values["mx28"])
+                values["mx28"] = MX28Params.for_model(data.get("model_version"), **values["mx28"])
             if isinstance(values.get("sensors"), dict):
                 values["sensors"] = SensorParams(**values["sensors"])
             if isinstance(values.get("randomization"), dict):
