@@ -78,7 +78,9 @@ def test_the_slope_sweep_extends_past_an_end_the_cpg_walks(tmp_path):
     run_slopes(config, kinds=(), slopes=(0.0, 2.0), limit=4.0)
     table = pd.read_csv(tmp_path / "slopes" / "slopes.csv")
     rows = table[table["controller"] == "baseline"]
-    walked = {float(row["slope"]): _walked(row) for _, row in rows.iterrows()}
+    walked = {float(row["slope"]): bool(row["walked"]) for _, row in rows.iterrows()}
+    # the CSV's verdict is the criterion's on the row's own figures
+    assert all(_walked(row) == bool(row["walked"]) for _, row in rows.iterrows())
     assert {0.0, 2.0} <= set(walked) and set(walked) <= {-4.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 4.0}
     for end, beyond in ((0.0, -2.0), (2.0, 4.0)):
         assert (beyond in walked) == walked[end]

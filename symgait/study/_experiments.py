@@ -261,9 +261,12 @@ def run_slopes(config: StudyConfig, progress=None, *, kinds=ALL_KINDS,
                                   else c, kind="stable").reset_index(drop=True)
     directory = Path(config.results_dir) / "slopes"
     table["walked"] = [_walked(r) for r in table.itertuples()]
+    # every figure the criterion reads, so that a row of the CSV can be judged again (``_walked``)
     paths = _write(directory, "slopes", table[["controller", "slope", "distance", "velocity", "fell", "fall_time",
                                                "lateral_drift", "invalid", "swing_clearance", "duty_factor",
-                                               "alternation", "stride_duration", "step_frequency", "walked"]],
+                                               "step_count", "alternation", "stride_duration",
+                                               "gait_stride_duration", "heading_change", "heading_drift",
+                                               "step_frequency", "walked"]],
                    _command("slopes", config),
                    config)
     ranges = []
