@@ -4,7 +4,7 @@
 <robot name="darwin_op">
   <link name="MP_BODY">
     <inertial>
-      <origin xyz="-0.05 0 -0.08" rpy="0 0 0"/>
+      <origin xyz="-0.019268 -0.003053 -0.038651" rpy="0 0 0"/>
       <mass value="0.975599"/>
       <inertia ixx="0.001879" ixy="0" ixz="0" iyy="0.001759" iyz="0" izz="0.001812"/>
     </inertial>

@@ -10,6 +10,7 @@ from dataclasses import replace
 import dartpy as dart
 import numpy as np
 import pytest
+from pathlib import Path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -274,14 +275,40 @@ def test_world_settings_round_trip_through_json():
 
 @pytest.mark.parametrize("old", [WorldConfig.mx28_v1, WorldConfig.mx28_v2], ids=["mx28-motor-1", "mx28-motor-2"])
 def test_a_world_saved_by_an_older_model_loads_as_that_model(old):
-    """Its saved MX-28 table lacks the gears' load-friction fields: its own model's values fill them."""
+    """Its saved MX-28 table lacks the gears' load-friction fields, its world the torso's centre of mass:
+    its own model's values fill them."""
     saved = old().to_dict()
     for name in ("motor_torque_factor", "load_friction", "load_friction_stribeck", "stribeck_speed",
                  "stribeck_exponent", "load_friction_joints"):
         del saved["mx28"][name]
+    del saved["torso_com"]
     loaded = WorldConfig.from_dict(saved)
     assert loaded == old() and loaded.model_version == old().model_version != WorldConfig().model_version
     assert not loaded.mx28.load_friction_on and WorldConfig().mx28.load_friction_on
+    assert loaded.torso_com == "webots" != WorldConfig().torso_com
+
+
+def test_a_world_saved_by_mx28_motor_3_loads_with_its_torso():
+    saved = WorldConfig.mx28_v3(latency=0.016).to_dict()
+    del saved["torso_com"]
+    loaded = WorldConfig.from_dict(saved)
+    assert loaded == WorldConfig.mx28_v3(latency=0.016) and loaded.model_version == "mx28-motor/3"
+    assert WorldConfig().model_version == "mx28-motor/4"
+    assert WorldConfig.from_dict(WorldConfig().to_dict()) == WorldConfig()
+    # a combination no version had is named as such, never as the version it is not
+    assert WorldConfig.mx28_v2(torso_com="cad").model_version == "mx28-motor/2+cad-torso"
+
+
+def test_the_urdf_carries_the_cad_torso_centre_of_mass():
+    from symgait.sim._model import TORSO, TORSO_COMS, load_robot
+
+    for name, com in TORSO_COMS.items():
+        torso = load_robot(torso_com=name).skeleton.getBodyNode(TORSO)
+        assert torso.getLocalCOM().tolist() == pytest.approx(list(com), abs=1e-12)
+    with pytest.raises(ValueError, match="choose one of cad, webots"):
+        load_robot(torso_com="mesh")
+    text = (Path(__file__).resolve().parents[1] / "models" / "darwin_op.urdf").read_text()
+    assert '<origin xyz="-0.019268 -0.003053 -0.038651"' in text
 
 
 # The compiled servo law (sim/_servo.c) against the numpy one, on the same skeleton state.

@@ -88,12 +88,32 @@ def test_without_the_gears_load_friction_the_soles_stay_lower():
     assert new.swing_clearance >= 0.020 > 0.015 > old.swing_clearance
 
 
-@pytest.mark.xfail(strict=True, reason="mx28-motor/3: stepping in place moves about 26 mm/s (21 without the "
-                                       "gyro balance): each swing foot lands about 7 mm ahead of where it left, "
-                                       "the soles slip under 2 mm/s (results/model/)")
 def test_stepping_in_place_does_not_move():
     check, _ = no_scooting(episodes=1, duration=10.0)
     assert check.passed, check
+
+
+def _stepping_in_place(world):
+    from symgait.sim import run_episode
+    from symgait.walking import RobotisController, RobotisParams
+
+    result = run_episode(RobotisController(RobotisParams()), world, 10.0, seed=0)
+    steady = result.timeseries[result.timeseries.t > 3.0]
+    soles = (steady.sole_x_l + steady.sole_x_r) / 2
+    return result, math.degrees(steady.pitch_true.mean()), float((steady.com_x - soles).mean())
+
+
+def test_with_webots_torso_centre_of_mass_the_robot_tips_back_and_steps_forward():
+    """mx28-motor/3's torso centre of mass (Webots' round figure) puts the robot's 11 mm behind its soles
+    in the walking module's stance: the torso pitches short of the 13 deg hip pitch offset and the robot
+    walks forward stepping in place; with the CAD figure it stands over its soles, pitched as asked."""
+    from symgait.walking import RobotisParams
+
+    offset = RobotisParams().hip_pitch_offset
+    old, old_pitch, old_com = _stepping_in_place(WorldConfig.mx28_v3(randomization=None))
+    new, new_pitch, new_com = _stepping_in_place(WorldConfig(randomization=None))
+    assert old.velocity > 0.015 and old_pitch < offset - 3.0 and old_com < -0.008
+    assert abs(new.velocity) < 0.010 and abs(new_pitch - offset) < 1.0 and abs(new_com) < 0.003
 
 
 def test_envelope_flags_an_episode_beyond_the_line():

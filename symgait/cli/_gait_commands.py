@@ -36,7 +36,9 @@ from ._options import (CLIError, _check_duration, _drawn_world, _echo_json, _gro
 @click.option("--nominal", is_flag=True, help="The nominal world: no randomised friction, masses, servos or posture.")
 @click.option("--model", "sim_model", type=click.Choice(list(MODEL_CHOICES)), default="mx28",
               show_default=True, help="Simulation model: the MX-28 motor with its gears' load friction "
-                                      "(mx28-motor/3); mx28-v2, without it (mx28-motor/2, runs of 21 December "
+                                      "and the CAD torso's centre of mass (mx28-motor/4); mx28-v3, with "
+                                      "Webots' torso centre of mass (mx28-motor/3, runs of 21 to 24 December "
+                                      "2026); mx28-v2, without the gears' load friction (mx28-motor/2, runs of 21 December "
                                       "2026); mx28-v1, the motor model of runs made from 15 to 21 December 2026 "
                                       "(mx28-motor/1); or the velocity servos of runs made before (ideal sensors, "
                                       "no latency, nominal world).")

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
                              with_terrain_and_pushes)
     from ._sensing import SensorParams, Sensors, neutral_observation
     from ._world import COURSES, ConfigError, Course, Terrain, WorldConfig, build_world, terrain_of
-    from .versions import CURRENT_MODEL, LEGACY_MODEL, MX28_V1_MODEL, MX28_V2_MODEL, SIM_MODEL_NAMES, SIM_MODELS
+    from .versions import CURRENT_MODEL, LEGACY_MODEL, MX28_V1_MODEL, MX28_V2_MODEL, MX28_V3_MODEL, SIM_MODEL_NAMES, SIM_MODELS
 
 # Public name -> the private module that defines it.
 _HOMES = {
@@ -52,7 +52,7 @@ _HOMES = {
     **dict.fromkeys(("SensorParams", "Sensors", "neutral_observation"), "_sensing"),
     **dict.fromkeys(("COURSES", "ConfigError", "Course", "Terrain", "WorldConfig", "build_world", "terrain_of"),
                     "_world"),
-    **dict.fromkeys(("LEGACY_MODEL", "SIM_MODELS", "CURRENT_MODEL", "MX28_V1_MODEL", "MX28_V2_MODEL", "SIM_MODEL_NAMES"), "versions"),  # plain Python: naming them loads no DART
+    **dict.fromkeys(("LEGACY_MODEL", "SIM_MODELS", "CURRENT_MODEL", "MX28_V1_MODEL", "MX28_V2_MODEL", "MX28_V3_MODEL", "SIM_MODEL_NAMES"), "versions"),  # plain Python: naming them loads no DART
 }
 
 __all__ = [
@@ -60,7 +60,7 @@ __all__ = [
     "RobotModel", "load_robot", "urdf_path", "place_robot", "Sensors", "SensorParams", "neutral_observation",
     "MX28Params", "MX28Actuators", "VelocityServos", "Physics", "Randomization", "episode_seed",
     "push_window", "with_terrain_and_pushes", "PUSH_DIRECTIONS", "MODEL_RANGES",
-    "SIM_MODELS", "LEGACY_MODEL", "CURRENT_MODEL", "MX28_V1_MODEL", "MX28_V2_MODEL", "SIM_MODEL_NAMES",
+    "SIM_MODELS", "LEGACY_MODEL", "CURRENT_MODEL", "MX28_V1_MODEL", "MX28_V2_MODEL", "MX28_V3_MODEL", "SIM_MODEL_NAMES",
     "EpisodeResult", "run_episode", "Simulation", "MAX_DURATION", "LIFT_OFF", "TOUCH_DOWN",
     "GaitEvents", "gait_events",
 ]

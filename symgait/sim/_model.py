@@ -16,7 +16,7 @@ import numpy as np
 from symgait.paths import models_dir
 from symgait.robot import JOINT_NAMES, N_JOINTS, load_params
 
-__all__ = ["RobotModel", "load_robot", "urdf_path", "reduce_collision", "CONTACT_LINKS", "ROOT_DOFS", "TORSO", "FEET",
+__all__ = ["RobotModel", "load_robot", "urdf_path", "reduce_collision", "CONTACT_LINKS", "TORSO_COMS", "ROOT_DOFS", "TORSO", "FEET",
            "Sole"]
 
 ROOT_DOFS = 6  # free joint: rotation (exp map, 3) then translation (3)
@@ -80,8 +80,19 @@ class RobotModel:
         return self.skeleton.getNumDofs()
 
 
-def load_robot(*, friction: float = 1.0, name: str = "darwin_op") -> RobotModel:
-    """A fresh skeleton: floating root, 20 joints, friction on every collision shape.
+# The torso's centre of mass (m, torso frame: x forward, z up; the origin on the shoulder axis). "cad" is
+# the URDF's: ROBOTIS' CAD figure (-0.003053, -0.038651, -0.019268), which ROBOTIS-OP/robotis_op_common's
+# robotis_op.urdf (MP_BODY) and HumaRobotics' darwin.urdf paste in the CAD's axes, read as Webots
+# axes (x left, y up, z forward). "webots" is Darwin-op.proto's (cyberbotics/webots), a round figure at
+# the torso box's lower rear edge that models up to mx28-motor/3 used: it put the robot's centre of mass
+# 11 mm behind its soles in the walking module's stance, so the robot tipped back in each single support
+# and its free foot swung 7 mm forward (results/model/README.md).
+TORSO_COMS = {"cad": (-0.019268, -0.003053, -0.038651), "webots": (-0.05, 0.0, -0.08)}
+
+
+def load_robot(*, friction: float = 1.0, name: str = "darwin_op", torso_com: str = "cad") -> RobotModel:
+    """A fresh skeleton: floating root, 20 joints, friction on every collision shape, the torso's
+    centre of mass ``TORSO_COMS[torso_com]``.
 
     The joints' actuator type is the actuator model's to set (``symgait.sim._actuator``).
     """
@@ -93,6 +104,9 @@ def load_robot(*, friction: float = 1.0, name: str = "darwin_op") -> RobotModel:
     if skeleton is None:
         raise RuntimeError(f"DART could not parse {urdf_path()}; rebuild it with 'python models/build_urdf.py'")
     skeleton.setName(name)
+    if torso_com not in TORSO_COMS:
+        raise ValueError(f"unknown torso centre of mass {torso_com!r}; choose one of {', '.join(TORSO_COMS)}")
+    skeleton.getBodyNode(TORSO).setLocalCOM(np.array(TORSO_COMS[torso_com]))
     dof_names = [skeleton.getDof(i).getName() for i in range(skeleton.getNumDofs())]
     if len(dof_names) != ROOT_DOFS + N_JOINTS:
         raise RuntimeError(f"expected {ROOT_DOFS + N_JOINTS} DOFs, the URDF gives {len(dof_names)}")

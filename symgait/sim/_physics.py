@@ -33,7 +33,7 @@ class Physics:
         self.config = config
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
-        self.model = model = load_robot(friction=config.friction)
+        self.model = model = load_robot(friction=config.friction, torso_com=config.torso_com)
         skeleton = model.skeleton
         self.draw: WorldDraw = draw_world(self.rng, config.randomization, n_bodies=skeleton.getNumBodyNodes(),
                                           n_joints=N_JOINTS)

@@ -23,7 +23,7 @@ from ._actuator import ACTUATOR_MODELS, MX28Params
 from ._randomize import Randomization
 from ._model import reduce_collision
 from ._sensing import SensorParams
-from .versions import LEGACY_MODEL, MX28_V1_MODEL, MX28_V2_MODEL, model_version
+from .versions import LEGACY_MODEL, MX28_V1_MODEL, MX28_V2_MODEL, MX28_V3_MODEL, WEBOTS_TORSO_MODELS, model_version
 
 __all__ = ["WorldConfig", "Course", "COURSES", "Terrain", "terrain_of", "build_world", "ConfigError",
            "GROUND_NAME", "MAX_SLOPE_DEG", "FIDELITIES"]
@@ -95,6 +95,8 @@ class WorldConfig:
         law; "fast": only the boxes that meet the ground before an episode ends
         (``symgait.sim._model.CONTACT_LINKS``) and the compiled servo law (``sim/_servo.c``, where a C
         compiler is). results/archive/mx28-motor-1/fidelity/ validates one against the other: bit for bit.
+    torso_com: the torso's centre of mass, a name in ``symgait.sim._model.TORSO_COMS`` ("cad", or "webots" as
+        models up to mx28-motor/3 had it).
     """
 
     slope_deg: float = 0.0
@@ -112,12 +114,14 @@ class WorldConfig:
     fall_tilt: float = 1.0
     fall_height: float = 0.12
     fidelity: str = "fast"
+    torso_com: str = "cad"
 
     @classmethod
     def legacy(cls, **changes) -> "WorldConfig":
         """The model every run before 15 December 2026 was scored by: velocity servos, no latency,
         the simulator's truth as sensors, one nominal world."""
-        base = dict(actuator="velocity-servo", latency=0.0, sensors=None, randomization=None, fidelity="reference")
+        base = dict(actuator="velocity-servo", latency=0.0, sensors=None, randomization=None, fidelity="reference",
+                    torso_com="webots")
         base.update(changes)
         return cls(**base)
 
@@ -134,15 +138,22 @@ class WorldConfig:
         return cls.for_model(MX28_V2_MODEL, **changes)
 
     @classmethod
+    def mx28_v3(cls, **changes) -> "WorldConfig":
+        """Model mx28-motor/3: the current motor and gears with Webots' torso centre of mass, the model of
+        runs made from 21 to 24 December 2026."""
+        return cls.for_model(MX28_V3_MODEL, **changes)
+
+    @classmethod
     def for_model(cls, version: str, **changes) -> "WorldConfig":
         """The world of a model version (``symgait.sim.versions``), e.g. the one a run was scored by."""
         if version == LEGACY_MODEL:
             return cls.legacy(**changes)
-        return cls(**{"mx28": MX28Params.for_model(version), **changes})
+        torso = {"torso_com": "webots"} if version in WEBOTS_TORSO_MODELS else {}
+        return cls(**{"mx28": MX28Params.for_model(version), **torso, **changes})
 
     @property
     def model_version(self) -> str:
-        return model_version(self.actuator, self.mx28.implicit_damping, self.mx28.load_friction_on)
+        return model_version(self.actuator, self.mx28.implicit_damping, self.mx28.load_friction_on, self.torso_com)
 
     def __post_init__(self):
         if self.actuator not in ACTUATOR_MODELS:
@@ -191,6 +202,8 @@ class WorldConfig:
                               f"kp={self.kp}, velocity_limit={self.velocity_limit})")
         if not 0 < self.fall_tilt < math.pi or self.fall_height <= 0:
             raise ConfigError("fall_tilt must be in (0, pi) rad and fall_height > 0 m")
+        if self.torso_com not in ("cad", "webots"):
+            raise ConfigError(f"unknown torso_com {quoted(self.torso_com)}; choose cad or webots")
         if self.fidelity not in FIDELITIES:
             raise ConfigError(f"unknown fidelity {quoted(self.fidelity)}; choose one of {', '.join(FIDELITIES)}")
 
@@ -206,7 +219,7 @@ class WorldConfig:
         """JSON-friendly, as saved with runs (``from_dict`` is the inverse)."""
         data = {f: getattr(self, f) for f in ("slope_deg", "course", "time_step", "control_period", "latency",
                                               "friction", "actuator", "kp", "velocity_limit", "fall_tilt",
-                                              "fall_height", "fidelity")}
+                                              "fall_height", "fidelity", "torso_com")}
         data["mx28"] = self.mx28.to_dict()
         data["sensors"] = None if self.sensors is None else self.sensors.to_dict()
         data["randomization"] = None if self.randomization is None else self.randomization.to_dict()
@@ -222,6 +235,7 @@ class WorldConfig:
         if unknown:
             raise ConfigError(f"unknown world settings {quoted(sorted(unknown))}")
         values = {k: v for k, v in data.items() if k in known}
+        values.setdefault("torso_com", "webots")  # saved before mx28-motor/4, which added the field
         try:
             if isinstance(values.get("mx28"), dict):
                 values["mx28"] = MX28Params.for_model(data.get("model_version"), **values["mx28"])
