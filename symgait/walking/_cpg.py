@@ -106,11 +106,11 @@ VELOCITY_SERVO_BASELINE = CPGParams(
 BASELINE = CPGParams(
     stride_duration=1.543,
     crouch=0.4781138475283504,
-    lean=0.35284234682827914,
+    lean=0.1,
     balance=0.2,
     flexion=0.7,
     flexion_phase=1.7843887661975992,
-    compass=0.1937904199353007,
+    compass=0.15,
     compass_phase=1.766744592915941,
 )
 # Re-tuned on mx28-motor/3 so that it steps (results/cpg_tuning/README.md): with the gears' load friction the
@@ -119,6 +119,12 @@ BASELINE = CPGParams(
 # tuning seed 12 (grid_stepping.py, grid_8d31b9d.jsonl) chose the point that walked the most worlds by the
 # criterion, then the fastest: flexion 0.7 rad (soles 19 mm up; 0.5 lifts them 6-8 mm, under the
 # criterion's 10) and sway 0.2 rad (0.24 turned over 20 deg in one world of three); the other five kept.
+# Re-tuned on mx28-motor/4, whose torso's centre of mass sits 31 mm further forward: the lean of 0.353 rad
+# pitched the torso 22 deg and the gait turned 0.45-0.74 rad in each of 10 held-out 30 s worlds. A grid over
+# lean (0.05-0.2) and compass (0.15-0.3) on 3 worlds of 30 s of seed 12 (grid_lean_compass_5af7236.jsonl):
+# only compass 0.15 kept its heading in 3 of 3 (longer steps turned 0.3-1.9 rad); on 10 validation worlds of
+# seed 1000 (validate_points.py, validate_5af7236.jsonl) leans 0.1, 0.15 and 0.2 walked 10 of 10, 0.05 7 of 10;
+# the rule (most walked, then fastest) kept lean 0.1 rad, compass 0.15 rad.
 
 
 def baseline_spec(params: CPGParams = BASELINE, *, name: str = "baseline") -> GaitSpec:
