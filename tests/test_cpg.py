@@ -23,14 +23,14 @@ def flat_walks():
 
 
 def test_stays_up_in_9_of_10_randomised_30_s_episodes_at_3_cm_per_s_within_the_line(flat_walks):
-    # Worlds of seed 0 (no tuning stage saw them), on mx28-motor/3.
+    # Worlds of seed 0 (no tuning stage saw them), on mx28-motor/4.
     up = [r for r in flat_walks.results if r.invalid is None and not r.fell and r.velocity >= 0.03]
     assert len(up) >= 9, [(r.fell, r.velocity) for r in flat_walks.results]
     assert all(r.envelope_fraction == 0.0 for r in flat_walks.results)
 
 
 def test_it_steps_its_soles_up_at_its_stride(flat_walks):
-    # Re-tuned on mx28-motor/3 (results/cpg_tuning/README.md): in every world it stays up in, it lifts its
+    # Re-tuned on mx28-motor/4 (results/cpg_tuning/README.md): in every world it stays up in, it lifts its
     # soles, steps at its 1.543 s stride and spends under 85 % of it on both feet.
     for r in flat_walks.results:
         if not r.fell:
@@ -42,7 +42,15 @@ def test_walks_by_the_criterion_in_9_of_10_worlds(flat_walks):
     assert flat_walks.successes >= 9
 
 
-def test_the_cpg_tuned_on_the_previous_model_slides_its_soles():
+def test_the_cpg_tuned_on_mx28_motor_3_turns_on_this_model():
+    """Lean 0.353 and compass 0.194 (the mx28-motor/3 tuning), with the torso's centre of mass 31 mm further
+    forward: the torso pitches about 22 deg and the gait turns over 20 deg in 30 s, so the heading check can fail."""
+    r = run_episode(baseline_controller(BASELINE.replace(lean=0.35284234682827914, compass=0.1937904199353007)),
+                    WorldConfig(), 30.0, seed=0)
+    assert not r.fell and abs(r.heading_change) > math.radians(20)
+
+
+def test_the_cpg_tuned_on_mx28_motor_1_slides_its_soles():
     """Flexion 0.322 and sway 0.160 (the mx28-motor/1 tuning): soles 3 mm up, so the check can fail."""
     r = run_episode(baseline_controller(BASELINE.replace(flexion=0.32246911893232677, balance=0.16040135805577227)),
                     WorldConfig(), 12.0, seed=0)
