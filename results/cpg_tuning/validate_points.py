@@ -1,7 +1,8 @@
 """Choose among grid points of the hand-tuned CPG on validation worlds (results/cpg_tuning/README.md).
 
 Each point walks K randomised worlds of the validation seed (1000, as ``symgait validate``), judged by
-the walking criterion; the choice walks the most worlds, then goes fastest. Usage (from the checkout):
+the walking criterion; the choice walks the most worlds, then goes fastest. With ``--seed 2000`` (the
+claims' held-out seed) it measures the chosen points' held-out rates. Usage (from the checkout):
 
     python results/cpg_tuning/validate_points.py --point lean=0.05,compass=0.15 --point lean=0.1,compass=0.15
 """
@@ -40,7 +41,8 @@ def main():
                "velocity": sum(r.velocity for r in rate.results) / rate.n,
                "heading_change": [r.heading_change for r in rate.results],
                "swing_clearance": [r.swing_clearance for r in rate.results],
-               "duty_factor": [r.duty_factor for r in rate.results], "fell": [r.fell for r in rate.results]}
+               "duty_factor": [r.duty_factor for r in rate.results],
+               "measured_stride": [r.stride_duration for r in rate.results], "fell": [r.fell for r in rate.results]}
         rows.append(row)
         print(json.dumps(row), flush=True)
     best = max(rows, key=lambda r: (r["walked"], r["velocity"]))
