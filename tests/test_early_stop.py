@@ -166,7 +166,7 @@ def test_the_quick_preset_skips_and_the_cli_turns_it_off_but_not_on_resume(tmp_p
 
 
 # Seed 4's best at 30 generations before the quick preset charged for early falls (gait formulas, rad):
-# it falls forward about 1.3 s in, having covered about 0.25 m.
+# it falls forward about 1.3 s in, having covered about 0.25 m (0.14 m on mx28-motor/4).
 LUNGE = {"hip_roll": "-0.0475", "hip_pitch": "0.15*bell(2*phi + 1.39)",
          "knee": "0.15*pdiv(-0.351*pdiv(-0.351*cos(2*phi - 2.63), -0.00192), -0.00192)",
          "ankle_pitch": "0.6*sin(phi - 1.56)", "ankle_roll": "-0.518"}
@@ -190,7 +190,10 @@ def test_the_quick_preset_scores_a_forward_fall_below_standing_still():
     assert settings_from_preset("flat").task.early_fall_penalty == 0.0
     lunge, lunge_metrics = fitness(quick, LUNGE)
     stand, stand_metrics = fitness(quick, {})
-    assert lunge_metrics["fell"] and lunge_metrics["distance"] > 0.15 and stand_metrics["stopped"]
+    assert lunge_metrics["fell"] and lunge_metrics["distance"] > 0.1 and stand_metrics["stopped"]
     assert lunge < stand   # surviving longer is worth more than the metres a fall covers
-    old = settings_from_preset("quick", early_fall_penalty=0.0).task   # the trap the penalty removes
-    assert fitness(old, LUNGE)[0] > fitness(old, {})[0]
+    # The trap the penalty removes: up to mx28-motor/3 the lunge outscored standing still without it; on
+    # mx28-motor/4 it covers 0.14 m and no longer does, but the penalty still costs the early fall more.
+    old = settings_from_preset("quick", early_fall_penalty=0.0).task
+    assert old.early_fall_penalty == 0.0
+    assert fitness(old, LUNGE)[0] - lunge > fitness(old, {})[0] - stand + 0.2
