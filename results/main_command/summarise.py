@@ -1,6 +1,6 @@
 """One markdown table row per claim file of `symgait simulate --episodes N --json` (results/main_command/README.md).
 
-    python results/main_command/summarise.py LABEL=path/claim.json [LABEL=path ...]
+    python results/main_command/summarise.py LABEL=path/claim.json [LABEL=path ...]   (the last "=" splits)
 """
 
 import json
@@ -32,5 +32,5 @@ if __name__ == "__main__":
           "| stride (s) | \\|heading change\\| (rad) | failed checks |")
     print("|---|---|---|---|---|---|---|---|---|")
     for item in sys.argv[1:]:
-        label, _, path = item.partition("=")
+        label, _, path = item.rpartition("=")
         print(row(label, json.load(open(path, encoding="utf-8"))))
