@@ -6,11 +6,11 @@ import math
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import dartpy as dart
 import numpy as np
 import pytest
-from pathlib import Path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -25,12 +25,16 @@ def test_simulate_json_has_the_documented_keys():
     data = json.loads(proc.stdout)
     assert JSON_KEYS <= set(data)
     assert data["fell"] is False and data["invalid"] is None and data["fall_time"] is None
+    assert data["model"] == "mx28-motor/4"
+    old = symgait("simulate", "--model", "mx28-v3", "--duration", "1", "--json")
+    assert old.returncode == 0, old.stderr
+    assert json.loads(old.stdout)["model"] == "mx28-motor/3"
 
 
 def test_simulate_writes_csv_and_plot(tmp_path):
     proc = symgait("simulate", "--duration", "2", "--slope", "-4", "--out", tmp_path, "--plot")
     assert proc.returncode == 0, proc.stderr
-    assert "forward distance" in proc.stdout
+    assert "forward distance" in proc.stdout and "(mx28-motor/4)" in proc.stdout
     assert (tmp_path / "timeseries.csv").stat().st_size > 1000
     assert (tmp_path / "functional.png").read_bytes()[:4] == b"\x89PNG"
 

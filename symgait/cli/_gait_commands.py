@@ -98,9 +98,11 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
         return
     verdict = rate.verdicts[0]
     if as_json:
-        _echo_json({**metrics_dict(result), **verdict.to_dict(), "criterion": rate.criterion_dict(), **extra})
+        _echo_json({**metrics_dict(result), **verdict.to_dict(), "criterion": rate.criterion_dict(),
+                    "model": world.model_version, **extra})
     else:
-        click.echo(metrics_table(result, title=f"{label} on {_world_label(world)}", verdict=verdict))
+        click.echo(metrics_table(result, title=f"{label} on {_world_label(world)} ({world.model_version})",
+                                 verdict=verdict))
         for path in written:
             click.echo(f"wrote {path}")
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from types import MappingProxyType
 
 import dartpy as dart
 import numpy as np
@@ -80,14 +81,16 @@ class RobotModel:
         return self.skeleton.getNumDofs()
 
 
-# The torso's centre of mass (m, torso frame: x forward, z up; the origin on the shoulder axis). "cad" is
-# the URDF's: ROBOTIS' CAD figure (-0.003053, -0.038651, -0.019268), which ROBOTIS-OP/robotis_op_common's
-# robotis_op.urdf (MP_BODY) and HumaRobotics' darwin.urdf paste in the CAD's axes, read as Webots
-# axes (x left, y up, z forward). "webots" is Darwin-op.proto's (cyberbotics/webots), a round figure at
-# the torso box's lower rear edge that models up to mx28-motor/3 used: it put the robot's centre of mass
-# 11 mm behind its soles in the walking module's stance, so the robot tipped back in each single support
-# and its free foot swung 7 mm forward (results/model/README.md).
-TORSO_COMS = {"cad": (-0.019268, -0.003053, -0.038651), "webots": (-0.05, 0.0, -0.08)}
+def _torso_coms() -> dict[str, tuple[float, float, float]]:
+    # The parameter table's torso row carries both (its note gives the sources): "cad", ROBOTIS' CAD figure,
+    # which the URDF is built with; "webots", Darwin-op.proto's round figure 31 mm further back, the torso of
+    # every model up to mx28-motor/3 (the robot tipped back in each single support: results/model/).
+    body = next(link for link in load_params()["links"] if link["name"] == TORSO)
+    return {"cad": tuple(body["com"]), "webots": tuple(body["com_webots"])}
+
+
+# The torso's centre of mass by name (m, torso frame: x forward, z up; the origin on the shoulder axis).
+TORSO_COMS = MappingProxyType(_torso_coms())
 
 
 def load_robot(*, friction: float = 1.0, name: str = "darwin_op", torso_com: str = "cad") -> RobotModel:

@@ -21,7 +21,7 @@ from symgait.robot import VELOCITY
 
 from ._actuator import ACTUATOR_MODELS, MX28Params
 from ._randomize import Randomization
-from ._model import reduce_collision
+from ._model import TORSO_COMS, reduce_collision
 from ._sensing import SensorParams
 from .versions import LEGACY_MODEL, MX28_V1_MODEL, MX28_V2_MODEL, MX28_V3_MODEL, WEBOTS_TORSO_MODELS, model_version
 
@@ -202,8 +202,8 @@ class WorldConfig:
                               f"kp={self.kp}, velocity_limit={self.velocity_limit})")
         if not 0 < self.fall_tilt < math.pi or self.fall_height <= 0:
             raise ConfigError("fall_tilt must be in (0, pi) rad and fall_height > 0 m")
-        if self.torso_com not in ("cad", "webots"):
-            raise ConfigError(f"unknown torso_com {quoted(self.torso_com)}; choose cad or webots")
+        if self.torso_com not in TORSO_COMS:
+            raise ConfigError(f"unknown torso_com {quoted(self.torso_com)}; choose one of {', '.join(TORSO_COMS)}")
         if self.fidelity not in FIDELITIES:
             raise ConfigError(f"unknown fidelity {quoted(self.fidelity)}; choose one of {', '.join(FIDELITIES)}")
 
