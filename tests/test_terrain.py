@@ -93,6 +93,19 @@ def test_pushes_draw_one_of_their_magnitudes_and_directions():
     assert forces == {5.0, 10.0}
 
 
+def test_a_push_from_one_side_points_away_from_it_in_the_same_worlds_as_the_others():
+    expected = {"from-front": (-1.0, 0.0), "from-back": (1.0, 0.0), "from-left": (0.0, -1.0), "from-right": (0.0, 1.0)}
+    for seed in range(12):
+        draws = {side: draw_world(np.random.default_rng(seed), Randomization(push_force=10.0, push_directions=side,
+                                                                             slope_range=(-10.0, 10.0)),
+                                  n_bodies=3, n_joints=2) for side in ("axes", *expected)}
+        for side, (x, y) in expected.items():
+            assert tuple(draws[side].push[:2] / 10.0) == (x, y)
+            # only the direction differs: the instant, the friction and the slope are the axes draw's
+            assert (draws[side].push_time, draws[side].friction_scale, draws[side].slope_deg) == (
+                draws["axes"].push_time, draws["axes"].friction_scale, draws["axes"].slope_deg)
+
+
 def test_a_task_pushes_within_its_episodes():
     task = make_task("flat", pushes=(10.0,), duration=12.0)
     randomization = task.world_configs()[0].randomization

@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from symgait.paths import OutputDirError, check_output_dir
+from symgait.sim import PUSH_DIRECTIONS
 from symgait.sim.versions import MODEL_CHOICES
 
 
@@ -167,8 +168,10 @@ def _terrain_options(command):
             click.option("--pushes", default=None, metavar="FORCE[,FORCE...]",
                          help="Push every episode once, at an instant drawn within it after 2 s, by one of these "
                               "forces (drawn per episode), e.g. 10N or 5N,10N."),
-            click.option("--push-directions", type=click.Choice(["uniform", "axes"]), default=None,
-                         help="A push's direction: a uniform angle (the default) or one of front, back, left, right."),
+            click.option("--push-directions", type=click.Choice(list(PUSH_DIRECTIONS)), default=None,
+                         help="A push's direction: a uniform angle (the default), one of front, back, left, right "
+                              "drawn per episode (axes), or always from one side (from-front pushes backwards; "
+                              "the same worlds as the other sides')."),
             click.option("--push-duration", type=float, default=None, metavar="SECONDS",
                          help="How long a push lasts (default 0.1 s)."),
             click.option("--vary", multiple=True, metavar="NAME=RANGE",

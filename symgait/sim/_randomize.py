@@ -25,9 +25,13 @@ from symgait.quoting import quoted
 __all__ = ["Randomization", "WorldDraw", "episode_seed", "draw_world", "push_window", "with_terrain_and_pushes",
            "PUSH_DIRECTIONS", "PUSH_START", "MAX_DRAWN_SLOPE", "MODEL_RANGES"]
 
-# How a push's direction is drawn: a uniform angle, or one of front, left, back and right (exact unit vectors).
-PUSH_DIRECTIONS = ("uniform", "axes")
+# How a push's direction is drawn: a uniform angle, one of the four axes (exact unit vectors: forward, left,
+# back, right), or always the push from one side (the force points away from that side: from the front pushes
+# backwards). A fixed side draws the same numbers as "axes", so its worlds are those of every other side but
+# for the push's direction: four sides' rates are a paired comparison.
 _AXES = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))
+_FROM_SIDE = {"from-front": (-1.0, 0.0), "from-back": (1.0, 0.0), "from-left": (0.0, -1.0), "from-right": (0.0, 1.0)}
+PUSH_DIRECTIONS = ("uniform", "axes", *_FROM_SIDE)
 # The earliest push of an episode's window (s): the robot has stood (0.5 s) and started its ramp-in.
 PUSH_START = 2.0
 # The push ends this long before the episode does (s), so the episode sees the robot recover or fall.
@@ -52,8 +56,8 @@ class Randomization:
     posture: each joint's start angle offset (rad), on top of the controller's posture;
     push_force: a horizontal push on the torso (N; 0 turns pushes off) of ``push_duration`` s at a
         uniform time in ``push_window`` s; a tuple of magnitudes draws one of them per episode;
-    push_directions: "uniform" (a uniform angle) or "axes" (front, back, left or right, each a quarter
-        of the episodes);
+    push_directions: "uniform" (a uniform angle), "axes" (front, back, left or right, each a quarter
+        of the episodes) or one side, e.g. "from-front" (every push from there: a backward force);
     slope_range: None, or (low, high) degrees: each episode's ground is a uniform slope drawn in it
         (it replaces ``WorldConfig.slope_deg``, which must then be 0).
     """
@@ -200,8 +204,9 @@ def draw_world(rng: np.random.Generator, randomization: Randomization | None, *,
     forces = r.push_forces
     if forces:
         push_time = float(rng.uniform(*r.push_window))
-        if r.push_directions == "axes":
+        if r.push_directions != "uniform":
             x, y = _AXES[int(rng.integers(4))]
+            x, y = _FROM_SIDE.get(r.push_directions, (x, y))
         else:
             angle = rng.uniform(0.0, 2 * math.pi)
             x, y = math.cos(angle), math.sin(angle)

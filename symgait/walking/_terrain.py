@@ -33,8 +33,11 @@ def check_terrain_and_pushes(task) -> None:
             isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f) and f > 0 for f in pushes)):
         raise ValueError(f"pushes must be a list of push magnitudes in newtons, each > 0, got {quoted(pushes)}")
     object.__setattr__(task, "pushes", tuple(float(f) for f in pushes))
-    if task.push_directions not in ("uniform", "axes"):
-        raise ValueError(f"push_directions must be uniform or axes, got {quoted(task.push_directions)}")
+    from symgait.sim import PUSH_DIRECTIONS  # numpy only, no DART
+
+    if task.push_directions not in PUSH_DIRECTIONS:
+        raise ValueError(f"push_directions must be one of {', '.join(PUSH_DIRECTIONS)}, "
+                         f"got {quoted(task.push_directions)}")
     duration = task.push_duration
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
             math.isfinite(duration) and 0 < duration <= task.duration / 2):
