@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["plot_functional", "plot_history", "plot_slope_sweep"]
+__all__ = ["plot_functional", "plot_history", "plot_reflex", "plot_slope_sweep"]
 
 # (title, [(column, label)], unit) of each panel of the functional analysis.
 _PANELS = (
@@ -49,6 +49,35 @@ def plot_functional(results: Mapping[str, object], path: Path, *, t_range: tuple
         hi = max(axes[row][c].get_ylim()[1] for c in range(len(labels)))
         for c in range(len(labels)):
             axes[row][c].set_ylim(lo, hi)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_reflex(timeseries, reflex, path: Path, *, label: str = "", t_range: tuple[float, float] | None = None) -> Path:
+    """What the sensory pathways did over one episode: torso pitch and roll, the centre of pressure,
+    the reflex terms (``symgait.walking.reflex_terms``: target with sensors minus inputs held) and progress."""
+    if t_range is not None:
+        keep = (timeseries["t"] >= t_range[0]) & (timeseries["t"] <= t_range[1])
+        timeseries, reflex = timeseries[keep.to_numpy()], reflex[keep.to_numpy()]
+    terms = [c for c in reflex.columns if c.startswith("reflex_")]
+    panels = [("torso pitch and roll", timeseries, [("pitch", "pitch"), ("roll", "roll")], "rad"),
+              ("centre of pressure - CoM", timeseries, [("cop_x", "CoP x"), ("cop_y", "CoP y")], "m"),
+              ("reflex: target with sensors - inputs held", reflex,
+               [(c, c.removeprefix("reflex_")) for c in terms], "rad"),
+              ("forward progress", timeseries, [("com_x", "CoM x")], "m")]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 2.2 * len(panels)), sharex=True)
+    for ax, (title, frame, columns, unit) in zip(axes, panels):
+        for name, curve in columns:
+            ax.plot(frame["t"], frame[name], lw=0.9, label=curve)
+        ax.set_title(f"{label}: {title}" if label and ax is axes[0] else title, fontsize=9)
+        ax.set_ylabel(unit)
+        if len(columns) > 1:
+            ax.legend(fontsize=7, loc="upper right", ncol=2)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=90)

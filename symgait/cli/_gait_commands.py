@@ -25,7 +25,8 @@ from ._options import (CLIError, _check_duration, _drawn_world, _echo_json, _gro
 @click.option("--duration", type=float, default=30.0, show_default=True, help="Simulated seconds.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Directory for the time series CSV and plot (default: runs/simulate/<controller>-<ground>/).")
-@click.option("--plot", is_flag=True, help="Also write a PNG of the functional analysis.")
+@click.option("--plot", is_flag=True, help="Also write a PNG of the functional analysis (and, for a gait with "
+              "sensory leaves, reflex.png and reflex.csv: what its sensors added to the targets).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
 @click.option("--episodes", type=int, default=1, show_default=True,
               help="Randomised episodes (worlds drawn from --seed); more than one prints the walking rate "
@@ -90,6 +91,14 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
         from symgait.plots import plot_functional
 
         written.append(plot_functional({label: result}, out_dir / "functional.png"))
+        spec = getattr(controller, "spec", None)
+        if getattr(spec, "uses_feedback", False):  # a formula with sensory leaves: what they did
+            from symgait.plots import plot_reflex
+            from symgait.walking import reflex_terms
+
+            reflex = reflex_terms(spec, result.timeseries)
+            reflex.to_csv(out_dir / "reflex.csv", index=False)
+            written += [out_dir / "reflex.csv", plot_reflex(result.timeseries, reflex, out_dir / "reflex.png", label=label)]
     extra = {"fixed_inputs": fixed} if fixed else {}
     if values:
         extra["params"] = values

@@ -12,6 +12,7 @@
 * ``_rates``: claims as rates (N episodes of a controller judged by the criterion) and Wilson intervals;
 * ``_termination``: ``EarlyStop``, the task's rule that ends hopeless episodes early;
 * ``_ablation``: what a gait's feedback does, its inputs held at constants (``ablate``);
+* ``_reflex``: what the sensory pathways add to the targets tick by tick over a recorded episode;
 * ``_robotis``, ``_robotis_ik``: the ROBOTIS framework's walking module as a controller (``robotis``)
   and its leg inverse kinematics.
 
@@ -25,6 +26,7 @@ from symgait.walking._cpg import (BASELINE, HAND_TUNED, PITCH_FEEDBACK_GAIN, SHO
 from symgait.walking._gait import (INPUT_SYMBOLS, LATERAL_DOFS, FormulaController, GaitSpec, mirror_factor, phases,
                                    ramp, side_input_table)
 from symgait.walking._inputs import FEEDBACK_INPUTS, FEEDBACK_SCALES, FEEDBACK_SOURCES, PHASE
+from symgait.walking._reflex import held_means, reflex_terms
 from symgait.walking._robotis import ROBOTIS, RobotisController, RobotisParams, balance_ablation
 from symgait.walking._criterion import CHECKS, WALKING, Verdict, WalkingCriterion, judge
 from symgait.walking._rates import (GAIT_FIGURES, WALKING_VELOCITY, WALKS_RATE, EpisodeRate, controller_stride_duration,
@@ -51,6 +53,6 @@ __all__ = [
     "WALKING_VELOCITY", "WALKS_RATE", "walked", "wilson_interval", "EpisodeRate", "run_rate", "GAIT_FIGURES",
     "controller_stride_duration",
     "EarlyStop",
-    "Ablation", "ablate", "input_means", "WITH_SENSORS", "ALL_HELD",
+    "Ablation", "ablate", "input_means", "WITH_SENSORS", "ALL_HELD", "reflex_terms", "held_means",
     "ROBOTIS", "RobotisController", "RobotisParams", "balance_ablation",
 ]
