@@ -113,7 +113,8 @@ def resolve_provenance(name: str, *, rank: int | str = 1):
             velocity = row["mean_velocity"]
             validation = Validation(rank=int(rank), walked=int(row["walked"]), episodes=int(row["episodes"]),
                                     mean_velocity=None if velocity is None else float(velocity),
-                                    seed=int(row["seed"]), duration=float(row["duration"]))
+                                    seed=int(row["seed"]), duration=float(row["duration"]),
+                                    terrain=str(row.get("terrain") or ""))
         except (TypeError, ValueError):
             raise ResolveError(f"{run_dir}/validation.json has a malformed row for rank {rank}; run "
                                f"`symgait validate {run_dir}` again") from None

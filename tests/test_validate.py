@@ -9,7 +9,7 @@ import pytest
 import sympy
 
 from symgait.evolution import (VALIDATION_FILE, EvaluatorOptions, choose_rank, gait_from_run, load_run,
-                               settings_from_preset, start_run, validate_run)
+                               settings_from_preset, start_run, validate_run, validation_row)
 from symgait.gp import Genome
 from symgait.runs import CHECKPOINT_FILE, VALIDATION_SEED, RunError
 from symgait.serialize import expr_to_tree
@@ -161,3 +161,16 @@ def test_an_exported_gait_of_a_validated_run_states_the_runs_world_and_validatio
     assert f"control period {world.control_period!r} s, latency {world.latency!r} s" in header
     assert (f"Validation: walked {row['walked']} of 1 randomised 1 s validation worlds (seed 1000)" in header
             and f"(rank {result.chosen})" in header)
+
+
+def test_an_exported_gait_names_the_terrain_its_validation_worlds_drew(tiny_run, tmp_path):
+    proc = symgait("validate", tiny_run, "--episodes", "1", "--duration", "1", "--slopes", "-10:10",
+                   "--pushes", "5N", "--push-directions", "from-left")
+    assert proc.returncode == 0, proc.stderr
+    assert validation_row(tiny_run, 1)["terrain"] == "slopes drawn in [-10, 10] deg, pushes of 5 N (from-left)"
+    proc = symgait("export", "--lang", "python", tiny_run, "--rank", "validated", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    text = " ".join(next(tmp_path.glob("*.py")).read_text().split())
+    assert "validation worlds (seed 1000, slopes drawn in [-10, 10] deg, pushes of 5 N (from-left))" in text
+    validate_run(tiny_run, WorldConfig(), episodes=1, duration=1.0, seed=1000)  # the model's own worlds again
+    assert validation_row(tiny_run, 1)["terrain"] == ""

@@ -2,7 +2,8 @@
 
     python results/slopes/summarise.py DIR [--csv OUT]
 
-DIR holds files named CONTROLLER_CONDITION.json (e.g. cpg_slope-10.json, cpg_course.json, cpg_5N_from-front.json).
+DIR holds files named CONTROLLER_CONDITION.json (e.g. cpg_slope-10.json, cpg_course.json, cpg_slopes-10:10.json
+(slopes drawn per episode), cpg_5N_from-front.json).
 Prints one markdown row per controller, one column per condition: walked of episodes (criterion) with the 95 %
 Wilson interval, falls and the mean velocity (m/s); --csv writes the same in long form.
 """
@@ -34,7 +35,7 @@ def load(directory):
         parts = path.stem.split("_")
         for i in range(1, len(parts)):
             head, tail = "_".join(parts[:i]), "_".join(parts[i:])
-            if re.fullmatch(r"slope-?\d+(?:\.\d+)?|course|\d+(?:\.\d+)?N_.+", tail):
+            if re.fullmatch(r"slope-?\d+(?:\.\d+)?|slopes-?\d+:-?\d+|course|\d+(?:\.\d+)?N_.+", tail):
                 controller, condition = head, tail
                 break
         cells[controller, condition] = json.loads(path.read_text(encoding="utf-8"))

@@ -149,10 +149,28 @@ def validated_rank(run_dir: Path | None) -> int:
     return _current_validation(run_dir)["chosen_rank"]
 
 
+def _terrain_text(worlds) -> str:
+    """What the validation worlds drew beyond the model's own randomisation, e.g. "slopes drawn in
+    [-10, 10] deg, pushes of 10 N"; "" when they drew neither (or the file does not say)."""
+    if not isinstance(worlds, dict):
+        return ""
+    parts = []
+    slopes = worlds.get("slope_range")
+    if isinstance(slopes, (list, tuple)) and len(slopes) == 2:
+        parts.append(f"slopes drawn in [{float(slopes[0]):g}, {float(slopes[1]):g}] deg")
+    forces = worlds.get("push_force")
+    forces = forces if isinstance(forces, (list, tuple)) else [forces]
+    forces = [float(f) for f in forces if isinstance(f, (int, float)) and f > 0]
+    if forces:
+        direction = worlds.get("push_directions", "uniform")
+        parts.append(f"pushes of {' or '.join(f'{f:g}' for f in forces)} N ({direction})")
+    return ", ".join(parts)
+
+
 def validation_row(run_dir: Path | None, rank: int) -> dict | None:
     """A rank's validation figures (``rank``, ``walked``, ``episodes``, ``mean_velocity``) with the
-    validation's ``seed`` and ``duration``, or None when the run has no validation of its hall of fame
-    as it is now."""
+    validation's ``seed``, ``duration`` and ``terrain`` (what its worlds drew: slopes, pushes; "" for
+    the model's own worlds), or None when the run has no validation of its hall of fame as it is now."""
     run_dir = latest_run() if run_dir is None else Path(run_dir)
     try:
         data = _current_validation(run_dir)
@@ -162,5 +180,5 @@ def validation_row(run_dir: Path | None, rank: int) -> dict | None:
         if isinstance(row, dict) and row.get("rank") == rank:
             return {"rank": rank, "walked": row.get("walked"), "episodes": row.get("episodes"),
                     "mean_velocity": row.get("mean_velocity"), "seed": data.get("seed"),
-                    "duration": data.get("duration")}
+                    "duration": data.get("duration"), "terrain": _terrain_text(data.get("worlds"))}
     return None

@@ -27,11 +27,13 @@ class Validation:
     mean_velocity: float | None
     seed: int
     duration: float
+    terrain: str = ""  # what the worlds drew beyond the model's randomisation, e.g. "slopes drawn in [-10, 10] deg"
 
     def describe(self) -> str:
         velocity = "no mean velocity" if self.mean_velocity is None else f"mean velocity {self.mean_velocity:.4f} m/s"
+        terrain = f", {self.terrain}" if self.terrain else ""
         return (f"walked {self.walked} of {self.episodes} randomised {self.duration:g} s validation worlds "
-                f"(seed {self.seed}), {velocity} (rank {self.rank})")
+                f"(seed {self.seed}{terrain}), {velocity} (rank {self.rank})")
 
 
 @dataclass(frozen=True)
