@@ -56,9 +56,11 @@ def plot_functional(results: Mapping[str, object], path: Path, *, t_range: tuple
     return path
 
 
-def plot_reflex(timeseries, reflex, path: Path, *, label: str = "", t_range: tuple[float, float] | None = None) -> Path:
+def plot_reflex(timeseries, reflex, path: Path, *, label: str = "", t_range: tuple[float, float] | None = None,
+                marks: Mapping[str, float] | None = None) -> Path:
     """What the sensory pathways did over one episode: torso pitch and roll, the centre of pressure,
-    the reflex terms (``symgait.walking.reflex_terms``: target with sensors minus inputs held) and progress."""
+    the reflex terms (``symgait.walking.reflex_terms``: target with sensors minus inputs held) and progress;
+    ``marks``: label -> time (s) of an event drawn on every panel, e.g. the CoM reaching a slope."""
     if t_range is not None:
         keep = (timeseries["t"] >= t_range[0]) & (timeseries["t"] <= t_range[1])
         timeseries, reflex = timeseries[keep.to_numpy()], reflex[keep.to_numpy()]
@@ -77,6 +79,11 @@ def plot_reflex(timeseries, reflex, path: Path, *, label: str = "", t_range: tup
         if len(columns) > 1:
             ax.legend(fontsize=7, loc="upper right", ncol=2)
         ax.grid(alpha=0.3)
+        for mark, t in (marks or {}).items():
+            ax.axvline(t, color="0.3", lw=0.8, ls="--")
+            if ax is axes[0]:
+                ax.annotate(mark, (t, 1.0), xycoords=("data", "axes fraction"), fontsize=7, rotation=90,
+                            va="top", ha="right")
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     path = Path(path)

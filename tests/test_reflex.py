@@ -71,3 +71,16 @@ def test_simulate_plot_writes_the_reflex_of_a_feedback_gait(tmp_path):
     reflex = pd.read_csv(tmp_path / "reflex.csv")
     assert f"reflex_{leg_joint('hip_pitch', 'r')}" in reflex.columns
     assert "reflex.png" in done.stdout
+
+
+def test_the_course_marks_are_when_the_com_reaches_each_segment():
+    from symgait.cli._gait_commands import _course_marks
+    from symgait.sim import COURSES
+
+    course = COURSES["updown"]
+    series = pd.DataFrame({"t": np.arange(0.0, 30.0, 0.5), "com_x": np.arange(0.0, 30.0, 0.5) * 0.05})
+    marks = _course_marks("updown", series)
+    starts = np.cumsum([course.start_flat] + [length for length, _ in course.segments[:-1]])
+    assert list(marks.values()) == pytest.approx([x / 0.05 for x in starts], abs=0.5)
+    assert list(marks) == [f"{slope:+g} deg from {x:g} m" for (_, slope), x in zip(course.segments, starts)]
+    assert _course_marks(None, series) == {}

@@ -1,11 +1,12 @@
 """Tables of rates from `symgait simulate --episodes N --json` files (results/slopes/ and results/pushes/ READMEs).
 
-    python results/slopes/summarise.py DIR [--csv OUT]
+    python results/slopes/summarise.py DIR [--csv OUT] [--plot PNG]
 
 DIR holds files named CONTROLLER_CONDITION.json (e.g. cpg_slope-10.json, cpg_course.json, cpg_slopes-10:10.json
 (slopes drawn per episode), cpg_5N_from-front.json).
 Prints one markdown row per controller, one column per condition: walked of episodes (criterion) with the 95 %
-Wilson interval, falls and the mean velocity (m/s); --csv writes the same in long form.
+Wilson interval, falls and the mean velocity (m/s), then the checks the other episodes failed; --csv writes the
+same in long form, --plot a PNG of velocity against slope with the slopes each controller walks.
 """
 
 import csv
@@ -58,6 +59,13 @@ def main(argv):
     for controller in controllers:
         row = [cell_text(cells[controller, k]) if (controller, k) in cells else "-" for k in conditions]
         print(f"| {controller} | " + " | ".join(row) + " |")
+    print()
+    print("Failed checks (episodes that did not walk, by the first check each failed):")
+    print()
+    for controller in controllers:
+        failed = [f"{k} ({', '.join(f'{name} {n}' for name, n in sorted(cells[controller, k]['failed_checks'].items()))})"
+                  for k in conditions if (controller, k) in cells and cells[controller, k]["failed_checks"]]
+        print(f"- {controller}: {'; '.join(failed) if failed else 'none'}")
     if "--csv" in argv:
         out = argv[argv.index("--csv") + 1]
         with open(out, "w", newline="", encoding="utf-8") as f:
@@ -72,6 +80,23 @@ def main(argv):
                                  falls, claim["mean_velocity"], claim["median_swing_clearance"],
                                  claim["median_duty_factor"], claim["median_stride_duration"], claim["model"],
                                  json.dumps(claim["failed_checks"], sort_keys=True)])
+
+
+    if "--plot" in argv:
+        plot(cells, controllers, argv[argv.index("--plot") + 1])
+
+
+def plot(cells, controllers, path):
+    """Velocity against slope, and per controller the slopes it walks (>= 80 % of the worlds)."""
+    import pandas as pd
+    from symgait.plots import plot_slope_sweep
+
+    rows = [{"controller": controller, "slope": float(condition.removeprefix("slope")),
+             "velocity": claim["mean_velocity"], "walked": bool(claim["walks"])}
+            for (controller, condition), claim in cells.items() if re.fullmatch(r"slope-?\d+(?:\.\d+)?", condition)]
+    table = pd.DataFrame(rows)
+    table["controller"] = pd.Categorical(table["controller"], categories=controllers, ordered=True)
+    plot_slope_sweep(table.sort_values(["controller", "slope"]).astype({"controller": str}), path)
 
 
 if __name__ == "__main__":

@@ -98,7 +98,9 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
 
             reflex = reflex_terms(spec, result.timeseries)
             reflex.to_csv(out_dir / "reflex.csv", index=False)
-            written += [out_dir / "reflex.csv", plot_reflex(result.timeseries, reflex, out_dir / "reflex.png", label=label)]
+            marks = _course_marks(world.course, result.timeseries)
+            written += [out_dir / "reflex.csv",
+                        plot_reflex(result.timeseries, reflex, out_dir / "reflex.png", label=label, marks=marks)]
     extra = {"fixed_inputs": fixed} if fixed else {}
     if values:
         extra["params"] = values
@@ -114,6 +116,22 @@ def simulate(controller_name, rank, slope, course, duration, out_dir, plot, as_j
                                  verdict=verdict))
         for path in written:
             click.echo(f"wrote {path}")
+
+def _course_marks(course: str | None, timeseries) -> dict[str, float]:
+    """When the CoM first passed each segment start of a course (label: its slope), for the plots."""
+    if course is None:
+        return {}
+    from symgait.sim import COURSES
+
+    marks, x = {}, COURSES[course].start_flat
+    com_x, t = timeseries["com_x"].to_numpy(), timeseries["t"].to_numpy()
+    for length, slope in COURSES[course].segments:
+        reached = (com_x >= x).nonzero()[0]
+        if reached.size:
+            marks[f"{slope:+g} deg from {x:g} m"] = float(t[reached[0]])
+        x += length
+    return marks
+
 
 def _refuse_training_seed(run: str, seed: int) -> None:
     """The worlds a run trained on say nothing of how it walks elsewhere: refuse its own seed, as validate does."""
