@@ -56,14 +56,10 @@ def plot_functional(results: Mapping[str, object], path: Path, *, t_range: tuple
     return path
 
 
-def plot_reflex(timeseries, reflex, path: Path, *, label: str = "", t_range: tuple[float, float] | None = None,
-                marks: Mapping[str, float] | None = None) -> Path:
+def plot_reflex(timeseries, reflex, path: Path, *, label: str = "", marks: Mapping[str, float] | None = None) -> Path:
     """What the sensory pathways did over one episode: torso pitch and roll, the centre of pressure,
     the reflex terms (``symgait.walking.reflex_terms``: target with sensors minus inputs held) and progress;
     ``marks``: label -> time (s) of an event drawn on every panel, e.g. the CoM reaching a slope."""
-    if t_range is not None:
-        keep = (timeseries["t"] >= t_range[0]) & (timeseries["t"] <= t_range[1])
-        timeseries, reflex = timeseries[keep.to_numpy()], reflex[keep.to_numpy()]
     terms = [c for c in reflex.columns if c.startswith("reflex_")]
     panels = [("torso pitch and roll", timeseries, [("pitch", "pitch"), ("roll", "roll")], "rad"),
               ("centre of pressure - CoM", timeseries, [("cop_x", "CoP x"), ("cop_y", "CoP y")], "m"),

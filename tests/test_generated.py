@@ -1,7 +1,6 @@
 """The controllers committed under generated/: each one loads (the C compiled with the real compiler) and
 commands, tick by tick, what the formulas of its gait.json command, and its header states where it was scored."""
 
-import json
 import shutil
 from pathlib import Path
 
@@ -26,8 +25,6 @@ def test_generated_holds_exports_of_the_current_model():
 
 @pytest.mark.parametrize("export", EXPORTS, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_an_export_commands_what_its_formulas_command(export, tmp_path):
-    if export.name == "c" and shutil.which("cc") is None and shutil.which("gcc") is None:
-        pytest.skip("no C compiler")
     source = next(p for p in export.iterdir() if p.suffix == (".c" if export.name == "c" else ".py")
                   and p.name != "main.c")
     copy = tmp_path / source.name  # build beside a copy: generated/ stays as committed
@@ -35,7 +32,6 @@ def test_an_export_commands_what_its_formulas_command(export, tmp_path):
         shutil.copy(path, tmp_path / path.name)
     code, _ = resolve_controller(str(copy))
     formulas, _ = resolve_controller(str(export / "gait.json"))
-    assert json.loads((export / "gait.json").read_text(encoding="utf-8"))
     rng = np.random.default_rng(0)
     code.reset()
     formulas.reset()

@@ -81,6 +81,8 @@ def test_the_course_marks_are_when_the_com_reaches_each_segment():
     series = pd.DataFrame({"t": np.arange(0.0, 30.0, 0.5), "com_x": np.arange(0.0, 30.0, 0.5) * 0.05})
     marks = _course_marks("updown", series)
     starts = np.cumsum([course.start_flat] + [length for length, _ in course.segments[:-1]])
+    assert [x for x, _ in course.segment_starts()] == pytest.approx(list(starts))
+    assert [slope for _, slope in course.segment_starts()] == [slope for _, slope in course.segments]
     assert list(marks.values()) == pytest.approx([x / 0.05 for x in starts], abs=0.5)
     assert list(marks) == [f"{slope:+g} deg from {x:g} m" for (_, slope), x in zip(course.segments, starts)]
     assert _course_marks(None, series) == {}

@@ -167,10 +167,10 @@ def test_an_exported_gait_names_the_terrain_its_validation_worlds_drew(tiny_run,
     proc = symgait("validate", tiny_run, "--episodes", "1", "--duration", "1", "--slopes", "-10:10",
                    "--pushes", "5N", "--push-directions", "from-left")
     assert proc.returncode == 0, proc.stderr
-    assert validation_row(tiny_run, 1)["terrain"] == "slopes drawn in [-10, 10] deg, pushes of 5 N (from-left)"
+    assert validation_row(tiny_run, 1)["terrain"] == "slopes drawn in [-10, +10] degrees, pushed by 5 N (from-left)"
     proc = symgait("export", "--lang", "python", tiny_run, "--rank", "validated", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
     text = " ".join(next(tmp_path.glob("*.py")).read_text().split())
-    assert "validation worlds (seed 1000, slopes drawn in [-10, 10] deg, pushes of 5 N (from-left))" in text
+    assert "validation worlds (seed 1000, slopes drawn in [-10, +10] degrees, pushed by 5 N (from-left))" in text
     validate_run(tiny_run, WorldConfig(), episodes=1, duration=1.0, seed=1000)  # the model's own worlds again
     assert validation_row(tiny_run, 1)["terrain"] == ""

@@ -123,13 +123,12 @@ def _course_marks(course: str | None, timeseries) -> dict[str, float]:
         return {}
     from symgait.sim import COURSES
 
-    marks, x = {}, COURSES[course].start_flat
+    marks = {}
     com_x, t = timeseries["com_x"].to_numpy(), timeseries["t"].to_numpy()
-    for length, slope in COURSES[course].segments:
+    for x, slope in COURSES[course].segment_starts():
         reached = (com_x >= x).nonzero()[0]
         if reached.size:
             marks[f"{slope:+g} deg from {x:g} m"] = float(t[reached[0]])
-        x += length
     return marks
 
 

@@ -123,14 +123,14 @@ def _writable(path: Path, what: str) -> Path:
 
 def _world_label(world) -> str:
     drawn = world.randomization
-    pushes = ""
-    if drawn is not None and drawn.push_forces:
-        pushes = f", pushed by {', '.join(f'{f:g}' for f in drawn.push_forces)} N"
-    if drawn is not None and drawn.slope_range is not None:
-        return "slopes drawn in [{:+g}, {:+g}] degrees".format(*drawn.slope_range) + pushes
+    parts = [] if drawn is None else drawn.drawn_terrain()
+    if drawn is not None and drawn.slope_range is not None:  # the drawn slopes are the ground
+        return ", ".join(parts)
     if world.course:
-        return f"course {world.course}" + pushes
-    return ("flat ground" if world.slope_deg == 0 else f"a {world.slope_deg:+g} degree slope") + pushes
+        ground = f"course {world.course}"
+    else:
+        ground = "flat ground" if world.slope_deg == 0 else f"a {world.slope_deg:+g} degree slope"
+    return ", ".join([ground, *parts])
 
 
 _param_option = click.option(

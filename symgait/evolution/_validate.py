@@ -150,21 +150,14 @@ def validated_rank(run_dir: Path | None) -> int:
 
 
 def _terrain_text(worlds) -> str:
-    """What the validation worlds drew beyond the model's own randomisation, e.g. "slopes drawn in
-    [-10, 10] deg, pushes of 10 N"; "" when they drew neither (or the file does not say)."""
-    if not isinstance(worlds, dict):
+    """What the validation worlds drew beyond the model's own randomisation (``Randomization.drawn_terrain``),
+    e.g. "slopes drawn in [-10, +10] degrees, pushed by 10 N"; "" when they drew neither or the file does not say."""
+    from symgait.sim import Randomization
+
+    try:
+        return ", ".join(Randomization(**worlds).drawn_terrain()) if isinstance(worlds, dict) else ""
+    except (TypeError, ValueError):
         return ""
-    parts = []
-    slopes = worlds.get("slope_range")
-    if isinstance(slopes, (list, tuple)) and len(slopes) == 2:
-        parts.append(f"slopes drawn in [{float(slopes[0]):g}, {float(slopes[1]):g}] deg")
-    forces = worlds.get("push_force")
-    forces = forces if isinstance(forces, (list, tuple)) else [forces]
-    forces = [float(f) for f in forces if isinstance(f, (int, float)) and f > 0]
-    if forces:
-        direction = worlds.get("push_directions", "uniform")
-        parts.append(f"pushes of {' or '.join(f'{f:g}' for f in forces)} N ({direction})")
-    return ", ".join(parts)
 
 
 def validation_row(run_dir: Path | None, rank: int) -> dict | None:

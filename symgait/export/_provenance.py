@@ -27,7 +27,7 @@ class Validation:
     mean_velocity: float | None
     seed: int
     duration: float
-    terrain: str = ""  # what the worlds drew beyond the model's randomisation, e.g. "slopes drawn in [-10, 10] deg"
+    terrain: str = ""  # what the worlds drew beyond the model's randomisation, e.g. "slopes drawn in [-10, +10] degrees"
 
     def describe(self) -> str:
         velocity = "no mean velocity" if self.mean_velocity is None else f"mean velocity {self.mean_velocity:.4f} m/s"

@@ -125,6 +125,17 @@ class Randomization:
         forces = self.push_force if isinstance(self.push_force, tuple) else (self.push_force,)
         return tuple(float(f) for f in forces) if max(forces) > 0 else ()
 
+    def drawn_terrain(self) -> list[str]:
+        """What these worlds draw beyond the model's own randomisation, in words: e.g. ["slopes drawn in
+        [-10, +10] degrees", "pushed by 5 N (from-left)"]; empty when they draw neither."""
+        parts = []
+        if self.slope_range is not None:
+            parts.append("slopes drawn in [{:+g}, {:+g}] degrees".format(*self.slope_range))
+        if self.push_forces:
+            side = "" if self.push_directions == "uniform" else f" ({self.push_directions})"
+            parts.append(f"pushed by {', '.join(f'{f:g}' for f in self.push_forces)} N{side}")
+        return parts
+
     def to_dict(self) -> dict:
         data = asdict(self)
         data["push_window"] = list(self.push_window)

@@ -51,6 +51,14 @@ class Course:
     start_flat: float = 0.5
     description: str = ""
 
+    def segment_starts(self) -> list[tuple[float, float]]:
+        """(x where it starts, slope) of each segment, in order."""
+        starts, x = [], self.start_flat
+        for length, slope in self.segments:
+            starts.append((x, slope))
+            x += length
+        return starts
+
     def __post_init__(self):
         if self.start_flat < 0.2:
             raise ConfigError("Course.start_flat must be >= 0.2 m so both feet start on flat ground")

@@ -19,14 +19,14 @@
 The simulation is imported only inside the functions that run episodes.
 """
 
-from symgait.walking._ablation import ALL_HELD, WITH_SENSORS, Ablation, ablate, input_means
+from symgait.walking._ablation import ALL_HELD, WITH_SENSORS, Ablation, ablate, held_means, input_means
 from symgait.walking._cpg import (BASELINE, HAND_TUNED, PITCH_FEEDBACK_GAIN, SHORT_STEP, VELOCITY_SERVO_BASELINE,
                                   VELOCITY_SERVO_SHORT_STEP, CPGParams, baseline_controller, baseline_spec,
                                   hand_tuned_spec, pitch_feedback_spec, short_step_spec, velocity_servo_spec)
 from symgait.walking._gait import (INPUT_SYMBOLS, LATERAL_DOFS, FormulaController, GaitSpec, mirror_factor, phases,
                                    ramp, side_input_table)
 from symgait.walking._inputs import FEEDBACK_INPUTS, FEEDBACK_SCALES, FEEDBACK_SOURCES, PHASE
-from symgait.walking._reflex import held_means, reflex_terms
+from symgait.walking._reflex import reflex_terms
 from symgait.walking._robotis import ROBOTIS, RobotisController, RobotisParams, balance_ablation
 from symgait.walking._criterion import CHECKS, WALKING, Verdict, WalkingCriterion, judge
 from symgait.walking._rates import (GAIT_FIGURES, WALKING_VELOCITY, WALKS_RATE, EpisodeRate, controller_stride_duration,

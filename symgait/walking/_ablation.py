@@ -10,6 +10,7 @@ of them held.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from symgait.walking._gait import FormulaController, GaitSpec
@@ -17,7 +18,7 @@ from symgait.walking._inputs import FEEDBACK_SOURCES
 from symgait.walking._criterion import WALKING, WalkingCriterion
 from symgait.walking._rates import EpisodeRate, run_rate
 
-__all__ = ["ALL_HELD", "WITH_SENSORS", "Ablation", "input_means", "ablate"]
+__all__ = ["ALL_HELD", "WITH_SENSORS", "Ablation", "held_means", "input_means", "ablate"]
 
 WITH_SENSORS = "with sensors"
 ALL_HELD = "all inputs held"
@@ -26,25 +27,30 @@ ALL_HELD = "all inputs held"
 HELD_DECIMALS = 4
 
 
+def held_means(spec: GaitSpec, timeseries, *, settle: float = 3.0) -> dict[str, float]:
+    """Each input the gait reads, its mean over a recorded episode's ticks after ``settle`` seconds (all
+    of them when it fell during the stand and the ramp), in the left leg's view, as
+    ``GaitSpec.with_inputs_fixed`` takes it; a mean that is not finite reads 0."""
+    settled = timeseries[timeseries["t"] > settle]
+    if settled.empty:
+        settled = timeseries
+    means = {}
+    for name in spec.feedback_inputs:
+        value = float(settled[FEEDBACK_SOURCES[name][0]].mean())
+        means[name] = value if math.isfinite(value) else 0.0
+    return means
+
+
 def input_means(spec: GaitSpec, config, duration: float, *, seed: int = 0, settle: float = 3.0) -> dict[str, float]:
     """Each input the gait reads, averaged over one recorded episode (the first world of ``seed``)
-    after ``settle`` seconds (the stand and the ramp), in the left leg's view; each leg reads the
-    held value in its own view (``GaitSpec.with_inputs_fixed``)."""
-    names = spec.feedback_inputs
-    if not names:
+    after ``settle`` seconds (``held_means``), rounded; each leg reads the held value in its own view."""
+    if not spec.feedback_inputs:
         return {}
     rate = run_rate(FormulaController(spec), config, duration, episodes=1, seed=seed, record=True)
     series = rate.results[0].timeseries
     if series is None or series.empty:
         raise ValueError("the reference episode recorded no time series (it ended at once)")
-    settled = series[series["t"] > settle]
-    if settled.empty:  # it fell during the ramp: the whole episode is all there is
-        settled = series
-    means = {}
-    for name in names:
-        value = float(settled[FEEDBACK_SOURCES[name][0]].mean())
-        means[name] = round(value, HELD_DECIMALS) if value == value else 0.0
-    return means
+    return {name: round(value, HELD_DECIMALS) for name, value in held_means(spec, series, settle=settle).items()}
 
 
 @dataclass(frozen=True)

@@ -14,23 +14,10 @@ import pandas as pd
 
 from symgait.robot import JOINT_NAMES
 from symgait.sim.observation import SENSOR_NAMES
+from symgait.walking._ablation import held_means
 from symgait.walking._gait import FormulaController, GaitSpec
-from symgait.walking._inputs import FEEDBACK_SOURCES
 
-__all__ = ["reflex_terms", "held_means"]
-
-
-def held_means(spec: GaitSpec, timeseries: pd.DataFrame, *, settle: float = 3.0) -> dict[str, float]:
-    """Each input the gait reads, its mean over the recorded ticks after ``settle`` seconds (all of
-    them when the episode ended earlier), in the left leg's view, as ``GaitSpec.with_inputs_fixed`` takes it."""
-    settled = timeseries[timeseries["t"] > settle]
-    if settled.empty:
-        settled = timeseries
-    means = {}
-    for name in spec.feedback_inputs:
-        value = float(settled[FEEDBACK_SOURCES[name][0]].mean())
-        means[name] = value if np.isfinite(value) else 0.0
-    return means
+__all__ = ["reflex_terms"]
 
 
 def reflex_terms(spec: GaitSpec, timeseries: pd.DataFrame, *, held: dict[str, float] | None = None) -> pd.DataFrame:

@@ -6,7 +6,7 @@
  * Evolved and scored in simulation model mx28-motor/4 (run feedback_short_seed1, its world configuration):
  * control period 0.008 s, latency 0.008 s from a tick's sensor reading to its targets acting,
  * stride duration 1.543 s.
- * Validation: walked 9 of 10 randomised 30 s validation worlds (seed 1000, slopes drawn in [-10, 10] deg), mean velocity 0.0227 m/s (rank 1).
+ * Validation: walked 9 of 10 randomised 30 s validation worlds (seed 1000, slopes drawn in [-10, +10] degrees), mean velocity 0.0227 m/s (rank 1).
  * Call the step every SLOPES_FEEDBACK_SEED1_CONTROL_PERIOD s: the gait was scored with its targets acting
  * SLOPES_FEEDBACK_SEED1_LATENCY s after the sensor reading they were computed from.
  *

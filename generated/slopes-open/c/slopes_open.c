@@ -4,7 +4,7 @@
  * Evolved and scored in simulation model mx28-motor/4 (run open_short, its world configuration):
  * control period 0.008 s, latency 0.008 s from a tick's sensor reading to its targets acting,
  * stride duration 1.543 s.
- * Validation: walked 0 of 10 randomised 30 s validation worlds (seed 1000, slopes drawn in [-10, 10] deg), mean velocity 0.0493 m/s (rank 6).
+ * Validation: walked 0 of 10 randomised 30 s validation worlds (seed 1000, slopes drawn in [-10, +10] degrees), mean velocity 0.0493 m/s (rank 6).
  *
  * Build: cc -std=c99 -O2 -ffp-contract=off -fno-builtin-sin -fno-builtin-cos -fno-builtin-tanh -fno-builtin-exp -fno-builtin-pow -fno-builtin-fmod -c slopes_open.c   (link with -lm)
  * The -f flags keep a*b + c from fusing and libm calls on constants from being folded at compile

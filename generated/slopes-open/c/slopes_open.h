@@ -6,7 +6,7 @@
  * Evolved and scored in simulation model mx28-motor/4 (run open_short, its world configuration):
  * control period 0.008 s, latency 0.008 s from a tick's sensor reading to its targets acting,
  * stride duration 1.543 s.
- * Validation: walked 0 of 10 randomised 30 s validation worlds (seed 1000, slopes drawn in [-10, 10] deg), mean velocity 0.0493 m/s (rank 6).
+ * Validation: walked 0 of 10 randomised 30 s validation worlds (seed 1000, slopes drawn in [-10, +10] degrees), mean velocity 0.0493 m/s (rank 6).
  * Call the step every SLOPES_OPEN_CONTROL_PERIOD s: the gait was scored with its targets acting
  * SLOPES_OPEN_LATENCY s after the sensor reading they were computed from.
  *
