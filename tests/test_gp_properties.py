@@ -216,6 +216,9 @@ def _the_changed_slot(parent, child):
 @given(seed=st.integers(0, 2**32 - 1), head=st.sampled_from(["add", "mul", "sub"]), params=cpg_slots,
        grammar=st.sampled_from(["motion", "none"]), feedback=st.booleans())
 @example(seed=655, head="add", params=[(-1.0000003141592653,) * 4 + (1,)] * 5, grammar="motion", feedback=True)
+# x - phi put where phi + c was: phi + (c - phi) folds to c, sin(c) to a number (caught with its neighbours)
+@example(seed=40560, head="sub", params=[(-1.0000003141592653,) * 4 + (1,)] * 4 + [(-1.0000003141592653,) * 3
+         + (-2.0000003141592653, 1)], grammar="none", feedback=False)
 def test_insertion_keeps_the_formula_and_adds_exactly_one_term_or_factor(seed, head, params, grammar, feedback):
     # Only ``head`` joins, and the new operand is one leaf of the construction (a primitive or a
     # sensory input in the grammar, the phase or an input untyped; no constants, which SymPy would

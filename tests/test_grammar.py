@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from symgait.gp import (VARIATION_OPERATORS, Genome, GPConfig, GPEngine, Primitives, PrimitiveSet, Variation,
@@ -160,8 +160,30 @@ def test_every_operator_keeps_the_types_and_does_something(seed, feedback):
                 changed[name] += child != parent
                 pop[int(rng.integers(len(pop)))] = child
     idle = {"reproduction"} | (set() if feedback else {"reflex"})
-    assert all(changed[name] > 0 for name in VARIATION_OPERATORS if name not in idle), changed
+    # slot_swap of parents that agree in the slots it swaps copies them (a converged population's
+    # draws often do): what it does is tested on parents that differ, below.
+    assert all(changed[name] > 0 for name in VARIATION_OPERATORS if name not in idle | {"slot_swap"}), changed
     assert all(changed[name] == 0 for name in idle)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), feedback=st.booleans())
+def test_slot_swap_of_parents_differing_in_every_slot_makes_two_new_genomes(seed, feedback):
+    config = GPConfig(primitives=PrimitiveSet.gait(**GAIT, feedback=feedback), population_size=8, max_depth=7,
+                      max_size=35, init_depth=(1, 2))
+    rng = np.random.default_rng(seed)
+    prims = Primitives(config.primitives)
+    pop = ramped_half_and_half(rng, prims, config, 8)
+    a = pop[0]
+    b = next((g for g in pop[1:] if all(sympy.srepr(x) != sympy.srepr(y) for x, y in zip(a.exprs, g.exprs))), None)
+    assume(b is not None)
+    children = Variation(prims, config).apply("slot_swap", rng, [a, b])
+    for child in children:
+        assert child != a and child != b
+        assert all(prims.check(expr, config) is None for expr in child.exprs)
+        # every slot comes whole from one parent, and each parent's slot goes to exactly one child
+        assert all(x in (ea, eb) for x, ea, eb in zip(child.exprs, a.exprs, b.exprs))
+    assert all({x, y} == {ea, eb} for x, y, ea, eb in zip(children[0].exprs, children[1].exprs, a.exprs, b.exprs))
 
 
 def test_the_mode_is_saved_with_the_config_and_old_configs_read_as_untyped_and_rounding():

@@ -48,6 +48,14 @@ CROSSOVERS = frozenset({"subtree_crossover", "slot_swap"})
 _AGAIN = object()  # a mutation's draw that missed its purpose: draw again (None: the operator does not apply)
 
 
+def _keeps(old: sympy.Basic, new: sympy.Basic) -> bool:
+    """Whether ``new`` still holds every symbol of ``old`` and every constant (or its negation)."""
+    if not old.free_symbols <= new.free_symbols:
+        return False
+    kept = {float(f) for f in new.atoms(sympy.Float)}
+    return all(float(f) in kept or -float(f) in kept for f in old.atoms(sympy.Float))
+
+
 class Variation:
     """The variation operators of one configuration; all randomness comes from the caller's rng."""
 
@@ -179,7 +187,10 @@ class Variation:
         built = op.build(x, term) if rng.random() < 0.5 else op.build(term, x)
         if not self.config.round_offspring and not (built.has(x) or built.has(-x)):
             return _AGAIN  # x - x, or a constant folded into x's: it lost what it had
-        return replace_at(expr, path, built)
+        child = replace_at(expr, path, built)
+        if not self.config.round_offspring and not _keeps(expr, child):
+            return _AGAIN  # folded with x's neighbours: phi + (c - phi) is c, and sin(c) a number
+        return child
 
     def _reflex(self, rng, expr):
         if not self.prims.feedback:
