@@ -94,3 +94,33 @@ def test_the_hand_tuned_cpg_shuffles_on_this_model_and_scores_below_the_gate():
     assert fitness < -SCORE_BAND - WALK_GAP
     plain, _ = GaitFitness(replace(task, criterion=None))(genome)
     assert fitness <= min(max(plain, -SCORE_BAND), SCORE_BAND) - 2 * SCORE_BAND - WALK_GAP
+
+
+def test_a_heading_horizon_gives_a_short_episode_its_share_of_the_heading_limit():
+    # 12 s with a 30 s horizon: 8 deg. A gait turning 10 deg in 12 s (25 deg in 30 s) walks by the whole limit
+    # and not by its share; 6 deg passes both; below the gate the miss is measured against the share.
+    task = WalkTask(name="t", duration=12.0)
+    horizon = replace(task, heading_horizon=30.0)
+    assert task.heading_limit() == WALKING.max_heading_change
+    assert horizon.heading_limit() == pytest.approx(WALKING.max_heading_change * 12.0 / 30.0)
+    turning = _episode(heading_change=math.radians(10.0), duration=12.0)
+    straight = _episode(heading_change=math.radians(-6.0), duration=12.0)
+    assert walks_for_fitness(turning, task) and not walks_for_fitness(turning, horizon)
+    assert walks_for_fitness(straight, task) and walks_for_fitness(straight, horizon)
+    more = _episode(heading_change=math.radians(14.0), duration=12.0)
+    assert episode_score(more, horizon) < episode_score(turning, horizon) < -SCORE_BAND - WALK_GAP
+    # an episode longer than the horizon gets the whole limit, no more
+    assert replace(horizon, duration=60.0).heading_limit() == WALKING.max_heading_change
+
+
+def test_the_heading_horizon_is_saved_and_tasks_saved_before_it_load_without_one():
+    task = settings_from_preset("quick", heading_horizon=30.0).task
+    assert task.heading_horizon == 30.0
+    assert WalkTask.from_dict(task.to_dict()) == task
+    saved = task.to_dict()
+    del saved["heading_horizon"]
+    assert WalkTask.from_dict(saved).heading_horizon is None
+    assert settings_from_preset("quick").task.heading_horizon is None
+    for bad in (0, -5.0, float("nan"), True):
+        with pytest.raises(ValueError):
+            settings_from_preset("quick", heading_horizon=bad)

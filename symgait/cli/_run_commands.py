@@ -26,6 +26,10 @@ from ._options import (CLIError, _check_duration, _name_values, _rank_option, _t
               help="Screen every genome with one episode this long on one condition; only one that stays up "
                    "is evaluated in full.")
 @click.option("--tune", is_flag=True, help="Tune the constants of the best structures by CMA-ES (memetic GP).")
+@click.option("--heading-horizon", type=float, default=None, metavar="SECONDS",
+              help="Judge the walking gate's heading over this many seconds: a training episode shorter than "
+                   "it may turn its share of the criterion's 20 deg (e.g. 30: 8 deg in 12 s); default: 20 deg "
+                   "over any episode.")
 @click.option("--restart-after", type=int, default=None, metavar="G",
               help="Start the search again from fresh random trees when its best has not risen by 5 cm for G "
                    "generations (the hall of fame stays); default: never.")
@@ -77,7 +81,7 @@ from ._options import (CLIError, _check_duration, _name_values, _rank_option, _t
                    "--generations or --budget set its new limits (at least what it has done).")
 @click.option("--quiet", is_flag=True, help="Log lines instead of a live progress bar.")
 @_terrain_options
-def evolve(preset, population, generations, budget, screen, tune, restart_after, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
+def evolve(preset, population, generations, budget, screen, tune, heading_horizon, restart_after, episodes, early_stop, skip_after_fall, seed, feedback, slope, stride_duration, duration, fall_penalty,
            early_fall_penalty, jump_weight, aggregate, seed_baseline, seed_gait, from_run, scaled_inputs, grammar, variation, workers,
            scheduler, dask_local, run_dir, resume, quiet, slope_range, pushes, push_directions, push_duration, vary):
     """Evolve a walking gait; checkpoints, results table and plots go into the run directory."""
@@ -105,7 +109,7 @@ def evolve(preset, population, generations, budget, screen, tune, restart_after,
         if resume:
             # --generations and --budget may extend the run; every other setting is the saved one
             given = {"--population": population, "--slope": slope or None, "--screen": screen, "--tune": tune or None,
-                     "--restart-after": restart_after,
+                     "--restart-after": restart_after, "--heading-horizon": heading_horizon,
                      "--episodes": episodes,
                      "--early-stop/--no-early-stop": early_stop,
                      "--skip-after-fall/--all-worlds": skip_after_fall, "--stride-duration": stride_duration, "--duration": duration,
@@ -132,7 +136,7 @@ def evolve(preset, population, generations, budget, screen, tune, restart_after,
                                             scaled_inputs=scaled_inputs, variation=variation_weights,
                                             budget=budget, screen=screen, tune=tune, episodes=episodes,
                                             early_stop=early_stop is not False, skip_after_fall=skip_after_fall,
-                                            restart_after=restart_after, **worlds,
+                                            restart_after=restart_after, heading_horizon=heading_horizon, **worlds,
                                             **({} if grammar is None else {"grammar": grammar}))
             if from_run is not None:
                 settings = settings_from_run(settings, from_run)

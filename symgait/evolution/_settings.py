@@ -195,7 +195,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
                          early_stop: bool = True, skip_after_fall: bool | None = None,
                          restart_after: int | None = None, slope_range: tuple[float, float] | None = None,
                          pushes: tuple[float, ...] | None = None, push_directions: str | None = None,
-                         push_duration: float | None = None, world_ranges: dict | None = None) -> EvolveSettings:
+                         push_duration: float | None = None, world_ranges: dict | None = None,
+                         heading_horizon: float | None = None) -> EvolveSettings:
     """A preset with the user's overrides; errors name the option to fix.
 
     scaled_inputs: genomes read each feedback input divided by its typical magnitude
@@ -222,6 +223,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         trees (``GPConfig.restart_after``); None: never.
     slope_range, pushes, push_directions, push_duration, world_ranges: the terrain and disturbances of the
         task's worlds (``WalkTask``); a slope range without ``slopes`` replaces the preset's ground.
+    heading_horizon: seconds over which the walking gate allows the criterion's heading change, its share
+        for a shorter episode (``WalkTask.heading_horizon``); None: the whole limit over any episode.
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {quoted(preset)}; choose from {', '.join(PRESETS)}")
@@ -244,6 +247,11 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["skip_after_fall"] = skip_after_fall
     if duration is not None:
         overrides["duration"] = duration
+    if heading_horizon is not None:
+        if isinstance(heading_horizon, bool) or not isinstance(heading_horizon, (int, float)) or not (
+                math.isfinite(heading_horizon) and heading_horizon > 0):
+            raise SettingsError(f"--heading-horizon must be a positive number of seconds, got {quoted(heading_horizon)}")
+        overrides["heading_horizon"] = float(heading_horizon)
     if stride_duration is not None:
         overrides["stride_duration"] = stride_duration
     for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty),

@@ -24,7 +24,7 @@ and an invalid episode (NaN targets, exploding state) scores ``INVALID_SCORE``.
 Walking first (``criterion``, every task made since the walking criterion; None in task dicts saved
 before it, which score as above): an episode that does not walk by the task's ``WalkingCriterion``
 (``judge`` at the task's stride duration, and in any case not with ``|heading_change|`` above the
-criterion's ``max_heading_change``: the heading itself, not only the drift across it) scores
+criterion's heading limit: the heading itself, not only the drift across it) scores
 
     min(max(score, -SCORE_BAND), SCORE_BAND) - 2 SCORE_BAND - WALK_GAP - shortfall
 
@@ -105,7 +105,8 @@ FITNESS_FORMULA = (
     "- (fell or stopped early ? fall_penalty + early_fall_penalty*(1 - end_time/episode_duration) : 0) "
     "- energy_weight*cost_of_transport - jump_weight*jump_fraction]; "
     f"invalid episode s = {INVALID_SCORE}; with a walking criterion (task.criterion not null): an episode that "
-    f"walks by it (judge at the task's stride duration, and |heading_change| <= max_heading_change) scores "
+    f"walks by it (judge at the task's stride duration, and |heading_change| <= max_heading_change, times "
+    f"min(1, duration/heading_horizon) with a heading_horizon) scores "
     f"clamp(s, -{SCORE_BAND:g}, {SCORE_BAND:g}), one that does not clamp(s, -{SCORE_BAND:g}, {SCORE_BAND:g}) "
     f"- {2 * SCORE_BAND + WALK_GAP:g} - shortfall, shortfall = sum over the checks swing clearance, duty factor, "
     "touchdowns, alternation, stride time and heading of min(1, how far it misses the threshold / the threshold) "
@@ -177,6 +178,11 @@ class WalkTask:
     # The gate of the module docstring: only an episode that walks by this criterion at the task's stride
     # duration scores above the others (None, as every task saved before it: the plain score).
     criterion: WalkingCriterion | None = WALKING
+    # With a horizon H (s) the gate's heading limit is the criterion's max_heading_change per H seconds, its
+    # share for a shorter episode (8 deg in 12 s at H = 30 s, a claim's length): a gait that turns 1.5 deg/s
+    # passes 20 deg over a 12 s training episode and fails it over a 30 s claim. None (the default, and every
+    # task saved before it): the whole limit over any episode.
+    heading_horizon: float | None = None
 
     def __post_init__(self):
         if isinstance(self.criterion, dict):
@@ -227,7 +233,18 @@ class WalkTask:
         object.__setattr__(self, "input_scales", {n: float(v) for n, v in dict(self.input_scales).items()})
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
+        h = self.heading_horizon
+        if h is not None and (isinstance(h, bool) or not isinstance(h, (int, float)) or not (
+                math.isfinite(h) and h > 0)):
+            raise ValueError(f"heading_horizon must be null or a positive number of seconds, got {h!r}")
         check_terrain_and_pushes(self)
+
+    def heading_limit(self) -> float | None:
+        """The walking gate's limit on |heading change| over one of the task's episodes (degrees)."""
+        if self.criterion is None:
+            return None
+        share = 1.0 if self.heading_horizon is None else min(1.0, self.duration / self.heading_horizon)
+        return self.criterion.max_heading_change * share
 
     @property
     def n_conditions(self) -> int:
@@ -286,24 +303,26 @@ class WalkTask:
         fields.setdefault("early_stop", None)
         # ... and one saved before the walking gate scored every episode by its distance alone.
         fields.setdefault("criterion", None)
+        # ... and one saved before the heading horizon judged the heading over the whole limit.
+        fields.setdefault("heading_horizon", None)
         return cls(**fields)
 
 
 def walks_for_fitness(result, task: WalkTask) -> bool:
     """Whether an episode passes the task's walking gate: walks by ``task.criterion`` at the task's
     stride duration, with its heading kept (the criterion's drift escape does not apply: a gait that
-    turns by more than ``max_heading_change`` does not pass, however straight its CoM went)."""
+    turns by more than ``task.heading_limit()`` does not pass, however straight its CoM went)."""
     c = task.criterion
     if c is None or not judge(result, c, stride_duration=task.stride_duration).walks:
         return False
     heading = metric_value(result, "heading_change")
-    return heading is not None and abs(math.degrees(heading)) <= c.max_heading_change
+    return heading is not None and abs(math.degrees(heading)) <= task.heading_limit()
 
 
 def _shortfall(result, task: WalkTask) -> float:
     """How far an episode is from the criterion's stepping, stride-time and heading checks: per check
     the miss as a fraction of its threshold, capped at 1 (a missing figure misses by 1)."""
-    c, total = task.criterion, 0.0
+    c, total, heading_limit = task.criterion, 0.0, task.heading_limit()
 
     def miss(value, fraction):
         return 1.0 if value is None else min(1.0, max(0.0, fraction(value)))
@@ -316,7 +335,7 @@ def _shortfall(result, task: WalkTask) -> float:
     total += miss(metric_value(result, "stride_duration"),
                   lambda v: abs(v - task.stride_duration) / task.stride_duration - c.stride_tolerance)
     total += miss(metric_value(result, "heading_change"),
-                  lambda v: (abs(math.degrees(v)) - c.max_heading_change) / max(1e-9, c.max_heading_change))
+                  lambda v: (abs(math.degrees(v)) - heading_limit) / max(1e-9, heading_limit))
     return total
 
 
