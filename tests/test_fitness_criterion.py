@@ -120,7 +120,10 @@ def test_the_heading_horizon_is_saved_and_tasks_saved_before_it_load_without_one
     saved = task.to_dict()
     del saved["heading_horizon"]
     assert WalkTask.from_dict(saved).heading_horizon is None
-    assert settings_from_preset("quick").task.heading_horizon is None
-    for bad in (0, -5.0, float("nan"), True):
+    # the quick preset judges the heading per 30 s; 0 turns it off; the other presets have none
+    assert settings_from_preset("quick").task.heading_horizon == 30.0
+    assert settings_from_preset("quick", heading_horizon=0).task.heading_horizon is None
+    assert settings_from_preset("flat").task.heading_horizon is None
+    for bad in (-5.0, float("nan"), True):
         with pytest.raises(ValueError):
             settings_from_preset("quick", heading_horizon=bad)

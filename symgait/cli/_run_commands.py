@@ -28,8 +28,8 @@ from ._options import (CLIError, _check_duration, _name_values, _rank_option, _t
 @click.option("--tune", is_flag=True, help="Tune the constants of the best structures by CMA-ES (memetic GP).")
 @click.option("--heading-horizon", type=float, default=None, metavar="SECONDS",
               help="Judge the walking gate's heading over this many seconds: a training episode shorter than "
-                   "it may turn its share of the criterion's 20 deg (e.g. 30: 8 deg in 12 s); default: 20 deg "
-                   "over any episode.")
+                   "it may turn its share of the criterion's 20 deg (30: 8 deg in 12 s); 0: 20 deg over any "
+                   "episode; default: the preset's (30 in quick, 0 in the others).")
 @click.option("--restart-after", type=int, default=None, metavar="G",
               help="Start the search again from fresh random trees when its best has not risen by 5 cm for G "
                    "generations (the hall of fame stays); default: never.")

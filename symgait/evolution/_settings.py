@@ -148,14 +148,19 @@ def _gp(population: int, feedback: bool, grammar: str = "stride", round_offsprin
 RESTART_GAIN = 0.05
 
 # name -> (task name, task overrides, population, generations, feedback, open-loop task overrides)
-# quick scores every genome on 3 randomised worlds, because a gait trained on one walks that one only.
+# quick scores every genome on 3 randomised worlds, because a gait trained on one walks that one only, and
+# judges the walking gate's heading per 30 s (8 deg in its 12 s episodes, WalkTask.heading_horizon), because
+# with the whole 20 deg in 12 s a steady turn that fails a 30 s claim passes training (seed 1's chosen gait
+# turned out of 4 of 10 held-out worlds). results/main_command/ measures both: with the horizon the chosen
+# gaits of seeds 0 and 1 walked 10 of 10 held-out worlds at 1.62 and 0.78 times the CPG's speed, without it
+# 10 and 5 of 10 at 0.80 and 0.89 times.
 # In open loop it skips the worlds after a fall, and an early fall costs more (a forward lunge
 # otherwise outscores standing still); both hurt feedback runs, so they apply without --feedback only.
 # Every preset charges for commands that chatter (JUMP_WEIGHT, symgait.walking), because feedback
 # gains climbed on sensor noise without it: at 5 m a jump in 10 % of the ticks costs what 0.04 m/s walks in 12 s.
 # The measurements behind each: results/archive/mx28-motor-1/notes.md.
 PRESETS: dict[str, tuple[str, dict, int, int, bool, dict]] = {
-    "quick": ("flat", {"duration": 12.0, "episodes": 3, "jump_weight": JUMP_WEIGHT}, 40, 14, False,
+    "quick": ("flat", {"duration": 12.0, "episodes": 3, "jump_weight": JUMP_WEIGHT, "heading_horizon": 30.0}, 40, 14, False,
               {"skip_after_fall": True, "early_fall_penalty": OPEN_LOOP_EARLY_FALL_PENALTY}),
     "flat": ("flat", {"duration": 12.0, "jump_weight": JUMP_WEIGHT}, 60, 25, False, {}),
     "slope": ("slope", {"duration": 12.0, "jump_weight": JUMP_WEIGHT}, 60, 25, True, {}),
@@ -224,7 +229,8 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     slope_range, pushes, push_directions, push_duration, world_ranges: the terrain and disturbances of the
         task's worlds (``WalkTask``); a slope range without ``slopes`` replaces the preset's ground.
     heading_horizon: seconds over which the walking gate allows the criterion's heading change, its share
-        for a shorter episode (``WalkTask.heading_horizon``); None: the whole limit over any episode.
+        for a shorter episode (``WalkTask.heading_horizon``); 0: the whole limit over any episode; None: the
+        preset's (30 s in quick, none in the others).
     """
     if preset not in PRESETS:
         raise SettingsError(f"unknown preset {quoted(preset)}; choose from {', '.join(PRESETS)}")
@@ -249,9 +255,10 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
         overrides["duration"] = duration
     if heading_horizon is not None:
         if isinstance(heading_horizon, bool) or not isinstance(heading_horizon, (int, float)) or not (
-                math.isfinite(heading_horizon) and heading_horizon > 0):
-            raise SettingsError(f"--heading-horizon must be a positive number of seconds, got {quoted(heading_horizon)}")
-        overrides["heading_horizon"] = float(heading_horizon)
+                math.isfinite(heading_horizon) and heading_horizon >= 0):
+            raise SettingsError(f"--heading-horizon must be a number of seconds >= 0 (0: the whole limit over any "
+                                f"episode), got {quoted(heading_horizon)}")
+        overrides["heading_horizon"] = float(heading_horizon) or None
     if stride_duration is not None:
         overrides["stride_duration"] = stride_duration
     for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty),
