@@ -125,5 +125,8 @@ def test_the_heading_horizon_is_saved_and_tasks_saved_before_it_load_without_one
     assert settings_from_preset("quick", heading_horizon=0).task.heading_horizon is None
     assert settings_from_preset("flat").task.heading_horizon is None
     for bad in (-5.0, float("nan"), True):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="--heading-horizon"):
             settings_from_preset("quick", heading_horizon=bad)
+    for bad in (0, -5.0, float("inf"), True, "30"):  # a task has a horizon or none, never 0
+        with pytest.raises(ValueError, match="heading_horizon"):
+            WalkTask(name="t", heading_horizon=bad)

@@ -11,7 +11,7 @@ from symgait.quoting import quoted
 from symgait.runs import TRAINING_SEED
 from symgait.serialize import FormatError
 from symgait.walking import (DEFAULT_EVOLVED_DOFS, FEEDBACK_INPUTS, JUMP_WEIGHT, OPEN_LOOP_EARLY_FALL_PENALTY, PHASE,
-                             WalkTask, check_weight, make_task)
+                             WalkTask, check_heading_horizon, check_weight, make_task)
 
 from ._from_run import FromRun
 from ._screening import ScreenConfig, screen_task
@@ -254,11 +254,11 @@ def settings_from_preset(preset: str = "quick", *, population: int | None = None
     if duration is not None:
         overrides["duration"] = duration
     if heading_horizon is not None:
-        if isinstance(heading_horizon, bool) or not isinstance(heading_horizon, (int, float)) or not (
-                math.isfinite(heading_horizon) and heading_horizon >= 0):
-            raise SettingsError(f"--heading-horizon must be a number of seconds >= 0 (0: the whole limit over any "
-                                f"episode), got {quoted(heading_horizon)}")
-        overrides["heading_horizon"] = float(heading_horizon) or None
+        off = heading_horizon == 0 and not isinstance(heading_horizon, bool)
+        try:  # the task's rule, checked here to name the option; 0 turns the horizon off
+            overrides["heading_horizon"] = None if off else check_heading_horizon("--heading-horizon", heading_horizon)
+        except ValueError as exc:
+            raise SettingsError(f"{exc} (or 0: the whole limit over any episode)") from None
     if stride_duration is not None:
         overrides["stride_duration"] = stride_duration
     for name, value in (("fall_penalty", fall_penalty), ("early_fall_penalty", early_fall_penalty),

@@ -35,14 +35,14 @@ from symgait.walking._termination import EarlyStop
 from symgait.walking._task import (AGGREGATES, CURRENT_SIM_MODEL, DEFAULT_EVOLVED_DOFS, DEFAULT_POSTURE, FALL_PENALTY,
                                    FITNESS_FORMULA, INVALID_SCORE, JUMP_WEIGHT, LEGACY_SIM_MODEL,
                                    OPEN_LOOP_EARLY_FALL_PENALTY, SCORE_BAND, SIM_MODEL_NAMES, TASKS, WALK_GAP,
-                                   WalkTask, check_weight, condition_score, episode_score, gait_from_formulas,
+                                   WalkTask, check_heading_horizon, check_weight, condition_score, episode_score, gait_from_formulas,
                                    genome_from_gait, make_task, task_fitness, walks_for_fitness)
 
 __all__ = [
     "PHASE", "FEEDBACK_SOURCES", "FEEDBACK_INPUTS", "FEEDBACK_SCALES",
     "GaitSpec", "FormulaController", "LATERAL_DOFS", "INPUT_SYMBOLS", "mirror_factor", "ramp", "phases",
     "side_input_table",
-    "WalkTask", "TASKS", "make_task", "episode_score", "condition_score", "task_fitness", "check_weight",
+    "WalkTask", "TASKS", "make_task", "episode_score", "condition_score", "task_fitness", "check_weight", "check_heading_horizon",
     "AGGREGATES", "FITNESS_FORMULA", "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "FALL_PENALTY",
     "JUMP_WEIGHT", "OPEN_LOOP_EARLY_FALL_PENALTY", "CURRENT_SIM_MODEL", "SCORE_BAND", "WALK_GAP",
     "walks_for_fitness", "LEGACY_SIM_MODEL", "SIM_MODEL_NAMES", "gait_from_formulas", "genome_from_gait",

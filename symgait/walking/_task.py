@@ -72,6 +72,7 @@ from symgait.walking._inputs import FEEDBACK_INPUTS
 from symgait.walking._terrain import check_terrain_and_pushes, with_task_worlds
 
 __all__ = ["WalkTask", "TASKS", "make_task", "episode_score", "condition_score", "task_fitness", "check_weight",
+           "check_heading_horizon",
            "AGGREGATES", "FITNESS_FORMULA", "INVALID_SCORE", "DEFAULT_EVOLVED_DOFS", "DEFAULT_POSTURE", "FALL_PENALTY",
            "JUMP_WEIGHT", "OPEN_LOOP_EARLY_FALL_PENALTY", "CURRENT_SIM_MODEL",
            "SCORE_BAND", "WALK_GAP", "walks_for_fitness", "LEGACY_SIM_MODEL", "SIM_MODEL_NAMES", "gait_from_formulas", "genome_from_gait"]
@@ -127,6 +128,14 @@ def check_weight(name: str, value) -> float:
     numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
     if not (numeric and math.isfinite(value) and value >= 0):
         raise ValueError(f"{name} must be a number of metres >= 0 and finite, got {quoted(value)}")
+    return float(value)
+
+
+def check_heading_horizon(name: str, value) -> float:
+    """A heading horizon (s, ``WalkTask.heading_horizon``): a finite number > 0, as a float; ValueError otherwise."""
+    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not (numeric and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number of seconds, got {quoted(value)}")
     return float(value)
 
 
@@ -233,10 +242,8 @@ class WalkTask:
         object.__setattr__(self, "input_scales", {n: float(v) for n, v in dict(self.input_scales).items()})
         if len(set(self.evolved_dofs)) != len(self.evolved_dofs) or not self.evolved_dofs:
             raise ValueError("evolved_dofs must name at least one DOF, each once")
-        h = self.heading_horizon
-        if h is not None and (isinstance(h, bool) or not isinstance(h, (int, float)) or not (
-                math.isfinite(h) and h > 0)):
-            raise ValueError(f"heading_horizon must be null or a positive number of seconds, got {h!r}")
+        if self.heading_horizon is not None:
+            object.__setattr__(self, "heading_horizon", check_heading_horizon("heading_horizon", self.heading_horizon))
         check_terrain_and_pushes(self)
 
     def heading_limit(self) -> float | None:
